@@ -1,0 +1,212 @@
+//! Particle lattices from scene shapes, and the geometric checks that need particles: bodies
+//! outside the domain and bodies that overlap (or particles on top of each other).
+
+use crate::neighbours::{Domain, NeighbourList};
+use crate::particles::{Kind, Particles, Vector};
+use crate::scene::{Body, Scene, SceneError, Shape};
+
+/// Particles closer than this fraction of dx count as overlapping.
+const OVERLAP_FRACTION: f64 = 0.5;
+
+/// The scene's domain as a [`Domain`].
+pub fn domain<const D: usize>(scene: &Scene) -> Domain<D> {
+    let periodic = scene.periodic();
+    Domain {
+        min: Vector::<D>::from_fn(|k, _| scene.domain.min[k]),
+        max: Vector::<D>::from_fn(|k, _| scene.domain.max[k]),
+        periodic: std::array::from_fn(|k| periodic[k]),
+    }
+}
+
+/// Builds all particles of a validated scene, body by body, and checks them against the domain and
+/// against each other.
+pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> {
+    assert_eq!(scene.dim, D, "scene dimension and instantiation differ");
+    let dom = domain::<D>(scene);
+    let mut parts = Particles::<D>::default();
+    for (bi, body) in scene.bodies.iter().enumerate() {
+        let mi = scene.material_index(&body.material).unwrap_or(0);
+        let rho0 = scene.materials[mi].density;
+        let mass = rho0 * scene.dx.powi(D as i32);
+        let v0 = body
+            .velocity
+            .as_ref()
+            .map(|v| Vector::<D>::from_fn(|k, _| v[k]))
+            .unwrap_or_else(Vector::<D>::zeros);
+        let before = parts.len();
+        for (x, layer) in lattice::<D>(&body.shape, scene.dx) {
+            if !dom.contains(&x) {
+                return Err(SceneError::invalid(
+                    format!("bodies[{bi}].shape"),
+                    &body.name,
+                    format!(
+                        "body `{}` has a particle at {:?}, outside the domain {:?}..{:?}",
+                        body.name,
+                        x.as_slice(),
+                        scene.domain.min,
+                        scene.domain.max
+                    ),
+                ));
+            }
+            parts.push(x, v0, mass, rho0, body.kind, mi as u16, bi as u16, layer);
+        }
+        if parts.len() == before {
+            return Err(SceneError::invalid(
+                format!("bodies[{bi}].shape"),
+                &body.name,
+                format!(
+                    "body `{}` creates no particle at dx = {}",
+                    body.name, scene.dx
+                ),
+            ));
+        }
+    }
+    check_overlaps(scene, &parts, &dom)?;
+    Ok(parts)
+}
+
+/// Refuses particle pairs closer than half a spacing: overlapping bodies, or a body on top of
+/// another one.
+fn check_overlaps<const D: usize>(
+    scene: &Scene,
+    parts: &Particles<D>,
+    dom: &Domain<D>,
+) -> Result<(), SceneError> {
+    let r = OVERLAP_FRACTION * scene.dx;
+    let nl = NeighbourList::build(&parts.x, r, dom);
+    for a in 0..parts.len() {
+        if let Some(&b) = nl.of(a).first() {
+            let (ba, bb) = (parts.body[a] as usize, parts.body[b as usize] as usize);
+            let (na, nb) = (&scene.bodies[ba].name, &scene.bodies[bb].name);
+            let what = if ba == bb {
+                format!("body `{na}` has two particles closer than {OVERLAP_FRACTION} dx")
+            } else {
+                format!("bodies `{na}` and `{nb}` overlap")
+            };
+            return Err(SceneError::invalid(
+                format!("bodies[{}].shape", ba.max(bb)),
+                &scene.bodies[ba.max(bb)].name,
+                format!(
+                    "{what}: particles {a} at {:?} and {b} at {:?} are {:.3e} m apart (less than {OVERLAP_FRACTION}·dx = {r:.3e} m)",
+                    parts.x[a].as_slice(),
+                    parts.x[b as usize].as_slice(),
+                    dom.displacement(&parts.x[a], &parts.x[b as usize]).norm(),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Number of lattice sites along an extent `len` with spacing `dx` (at least one site once the
+/// extent reaches half a spacing).
+fn sites(len: f64, dx: f64) -> usize {
+    (len / dx + 1e-9).round().max(0.0) as usize
+}
+
+/// Lattice points of one shape, each with its wall layer (0 outside containers).
+pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<(Vector<D>, u8)> {
+    let mut out = Vec::new();
+    match shape {
+        Shape::Box { min, max } => {
+            let n: [usize; D] = std::array::from_fn(|k| sites(max[k] - min[k], dx));
+            for_each_index(&n.map(|c| c as isize), &[0; D], |idx| {
+                out.push((site(min, idx, dx), 0));
+            });
+        }
+        Shape::Container {
+            min,
+            max,
+            layers,
+            open_top,
+        } => {
+            let n: [isize; D] = std::array::from_fn(|k| sites(max[k] - min[k], dx) as isize);
+            let l = *layers as isize;
+            let lo = [-l; D];
+            let mut hi: [isize; D] = std::array::from_fn(|k| n[k] + l);
+            if *open_top {
+                hi[D - 1] = n[D - 1];
+            }
+            let span: [isize; D] = std::array::from_fn(|k| hi[k] - lo[k]);
+            for_each_index(&span, &lo, |idx| {
+                // Distance in layers from the inner box (0 = inside).
+                let mut depth = 0isize;
+                for k in 0..D {
+                    let dk = if idx[k] < 0 {
+                        -idx[k]
+                    } else if idx[k] >= n[k] {
+                        idx[k] - n[k] + 1
+                    } else {
+                        0
+                    };
+                    depth = depth.max(dk);
+                }
+                if depth > 0 {
+                    out.push((site(min, idx, dx), depth as u8));
+                }
+            });
+        }
+        Shape::Ball { centre, radius } => {
+            let nr = (radius / dx).ceil() as isize + 1;
+            let span = [2 * nr; D];
+            let lo = [-nr; D];
+            // Lattice aligned so that sites sit at centre + (i + ½) dx.
+            for_each_index(&span, &lo, |idx| {
+                let x = site(centre, idx, dx);
+                let c = Vector::<D>::from_fn(|k, _| centre[k]);
+                if (x - c).norm() <= *radius {
+                    out.push((x, 0));
+                }
+            });
+        }
+    }
+    out
+}
+
+/// Lattice site `origin + (idx + ½) dx`.
+fn site<const D: usize>(origin: &[f64], idx: &[isize; D], dx: f64) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| origin[k] + (idx[k] as f64 + 0.5) * dx)
+}
+
+/// Calls `f` for every index `lo + i` with `0 ≤ i < span`, last axis slowest (rows of x first).
+fn for_each_index<const D: usize>(
+    span: &[isize; D],
+    lo: &[isize; D],
+    mut f: impl FnMut(&[isize; D]),
+) {
+    if span.iter().any(|&s| s <= 0) {
+        return;
+    }
+    let total: isize = span.iter().product();
+    let mut idx = [0isize; D];
+    for m in 0..total {
+        let mut r = m;
+        for k in 0..D {
+            idx[k] = lo[k] + r % span[k];
+            r /= span[k];
+        }
+        f(&idx);
+    }
+}
+
+/// Particle count per body, by building each body's lattice alone.
+pub fn count_per_body<const D: usize>(scene: &Scene) -> Vec<(&Body, usize)> {
+    scene
+        .bodies
+        .iter()
+        .map(|b| (b, lattice::<D>(&b.shape, scene.dx).len()))
+        .collect()
+}
+
+/// Fluid column height along the last axis (used for velocity scales √(2gH) in time-step limits).
+pub fn fluid_height<const D: usize>(parts: &Particles<D>) -> f64 {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for i in 0..parts.len() {
+        if parts.kind[i] == Kind::Fluid {
+            lo = lo.min(parts.x[i][D - 1]);
+            hi = hi.max(parts.x[i][D - 1]);
+        }
+    }
+    if hi >= lo { hi - lo } else { 0.0 }
+}

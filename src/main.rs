@@ -1,0 +1,374 @@
+//! `isph` command line: parses arguments and calls the library.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use isph::output::vtk::VtkSeries;
+use isph::output::{Frame, OutputError, RunFile};
+use isph::scene::Scene;
+use isph::sim::{Observer, Status};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "isph",
+    version,
+    about = "Incompressible SPH with sparse linear algebra at its centre"
+)]
+struct Cli {
+    /// Worker threads (0 = all cores).
+    #[arg(long, global = true, default_value_t = 0)]
+    threads: usize,
+    /// No progress output on stderr.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scene and write an MCAP run file.
+    Run {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output file (default: SCENE_NAME.mcap in the current directory).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Override a scene key, e.g. --set time.t_end=0.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Validate a scene: particle counts per body, memory estimate, time-step limits.
+    Check {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Override a scene key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Describe a run file: channels, frames, time span, status, scene.
+    Info {
+        /// MCAP run file.
+        file: PathBuf,
+        /// Also print the resolved scene.
+        #[arg(long)]
+        scene: bool,
+    },
+    /// Export a run file's frames for ParaView.
+    Export {
+        /// MCAP run file.
+        file: PathBuf,
+        /// Directory for the .vtu files and the .pvd series.
+        #[arg(long)]
+        vtk: PathBuf,
+    },
+    /// Benchmarks (release build), each with its baseline from the same run.
+    Bench {
+        /// What to measure.
+        #[arg(value_parser = ["neighbours"])]
+        what: String,
+        /// Largest size as a power of ten (default 6).
+        #[arg(long, default_value_t = 6)]
+        max_exp: u32,
+    },
+}
+
+fn main() -> std::process::ExitCode {
+    match dispatch(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // Plain message chain, no backtrace: these are user-facing errors.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<()> {
+    if cli.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(cli.threads)
+            .build_global()
+            .context("setting up the thread pool")?;
+    }
+    match cli.cmd {
+        Cmd::Run { scene, out, set } => run(&scene, out, &set, cli.quiet),
+        Cmd::Check { scene, set } => check(&scene, &set),
+        Cmd::Info { file, scene } => info(&file, scene),
+        Cmd::Export { file, vtk } => export(&file, &vtk),
+        Cmd::Bench { what, max_exp } => bench(&what, max_exp),
+    }
+}
+
+/// Progress on stderr: a bar on a terminal, a line every few seconds otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    quiet: bool,
+    start: Instant,
+    last_line: Instant,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:30} {percent:>3}% {msg} [{elapsed_precise} < {eta_precise}]",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        Progress {
+            bar,
+            quiet,
+            start: Instant::now(),
+            last_line: Instant::now(),
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn frame(&mut self, _: &Frame) -> Result<(), OutputError> {
+        Ok(())
+    }
+    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), OutputError> {
+        Ok(())
+    }
+    fn progress(&mut self, t: f64, dt: f64, t_end: f64, step: u64) {
+        if self.quiet {
+            return;
+        }
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let rate = step as f64 / elapsed.max(1e-9);
+        let msg = format!("t = {t:.4e} / {t_end:.4e} s  dt = {dt:.3e} s  {rate:.1} steps/s");
+        if let Some(b) = &self.bar {
+            b.set_position((1000.0 * t / t_end).min(1000.0) as u64);
+            b.set_message(msg);
+        } else if self.last_line.elapsed().as_secs_f64() > 5.0 {
+            let eta = elapsed * (t_end - t).max(0.0) / t.max(1e-300);
+            eprintln!("{msg}  ETA {eta:.0} s");
+            self.last_line = Instant::now();
+        }
+    }
+}
+
+fn load(scene: &Path, set: &[String]) -> Result<Scene> {
+    Ok(Scene::load(scene, set)?)
+}
+
+fn run(scene_path: &Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> Result<()> {
+    let scene = load(scene_path, set)?;
+    let name = scene.name.clone().unwrap_or_else(|| "run".into());
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("{name}.mcap")));
+    let physics = scene.enabled_physics();
+    if !quiet {
+        if physics.is_empty() {
+            eprintln!(
+                "scene `{name}`: no physics enabled (no [fluid], [dem] or [thermal] table): particles stay where they are"
+            );
+        } else {
+            eprintln!("scene `{name}`: physics enabled: {}", physics.join(", "));
+        }
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let mut progress = Progress::new(quiet);
+    let outcome = isph::run::run_to_file(scene, &out, &mut progress, &stop)?;
+    progress.finish();
+    if !quiet {
+        eprintln!(
+            "{}: {} steps to t = {:.6e} s in {:.2} s, {} frames -> {}",
+            outcome.status.label(),
+            outcome.steps,
+            outcome.t,
+            outcome.wall_s,
+            outcome.frames,
+            out.display()
+        );
+    }
+    match outcome.status {
+        Status::Completed => Ok(()),
+        Status::Interrupted => bail!(
+            "interrupted at t = {:.6e} s; {} holds the run up to there",
+            outcome.t,
+            out.display()
+        ),
+        Status::Failed(m) => bail!(
+            "run stopped: {m}; {} ends with the last good frame",
+            out.display()
+        ),
+    }
+}
+
+fn check(scene_path: &Path, set: &[String]) -> Result<()> {
+    let scene = load(scene_path, set)?;
+    let report = isph::run::check(&scene)?;
+    println!(
+        "scene `{}`: {}-D, dx = {} m, kernel {}, h = {} dx",
+        scene.name.as_deref().unwrap_or(""),
+        scene.dim,
+        scene.dx,
+        scene.kernel.name(),
+        scene.h_over_dx
+    );
+    if let Some(d) = &scene.description {
+        println!("  {d}");
+    }
+    println!("bodies:");
+    for (name, kind, n) in &report.bodies {
+        println!("  {name:<20} {:<7} {n:>10} particles", kind.name());
+    }
+    println!("  {:<28} {:>10} particles", "total", report.particles);
+    println!(
+        "memory estimate: {:.1} MiB (state and neighbour list)",
+        report.memory_bytes / (1u64 << 20) as f64
+    );
+    if report.physics.is_empty() {
+        println!("physics: none (nothing moves)");
+    } else {
+        println!("physics: {}", report.physics.join(", "));
+    }
+    if report.limits.is_empty() {
+        println!("time-step limits: none");
+    } else {
+        println!(
+            "time-step limits (reference speed {:.4} m/s):",
+            report.reference_speed
+        );
+        for l in &report.limits {
+            println!("  {:<11} dt <= {:.4e} s   ({})", l.name, l.dt, l.formula);
+        }
+    }
+    match scene.time.dt {
+        Some(dt) => println!("time step: fixed dt = {dt:e} s"),
+        None => println!(
+            "time step: adaptive, CFL number {}",
+            scene.time.cfl.unwrap_or(isph::timestep::DEFAULT_CFL)
+        ),
+    }
+    println!("ok");
+    Ok(())
+}
+
+fn info(file: &Path, show_scene: bool) -> Result<()> {
+    let rf = RunFile::open(file)?;
+    let s = rf.summary()?;
+    println!("{}", file.display());
+    if let Some(m) = s.metadata.get("isph") {
+        println!(
+            "  written by isph {} — scene `{}`, {}-D, physics: {}",
+            m.get("version").map(String::as_str).unwrap_or("?"),
+            m.get("scene_name").map(String::as_str).unwrap_or("?"),
+            m.get("dim").map(String::as_str).unwrap_or("?"),
+            m.get("physics")
+                .filter(|p| !p.is_empty())
+                .map(String::as_str)
+                .unwrap_or("none"),
+        );
+    }
+    match s.metadata.get("isph.end") {
+        Some(e) => {
+            let status = e.get("status").map(String::as_str).unwrap_or("?");
+            let msg = e.get("message").map(String::as_str).unwrap_or("");
+            println!(
+                "  status: {status}{}{}",
+                if msg.is_empty() { "" } else { " — " },
+                msg
+            );
+        }
+        None => println!("  status: unknown (no end record: the writer did not finish)"),
+    }
+    println!("  channels:");
+    for (topic, schema, count) in &s.channels {
+        println!("    {topic:<14} {schema:<22} {count} messages");
+    }
+    println!(
+        "  particle frames: {} ({} particles)",
+        s.frames, s.particles
+    );
+    if let Some((a, b)) = s.frame_span {
+        println!("  time span: {a:.6e} .. {b:.6e} s");
+    }
+    println!("  diagnostics records (steps): {}", s.steps);
+    if show_scene && let Some(sc) = s.metadata.get("isph").and_then(|m| m.get("scene")) {
+        println!("  scene:\n{sc}");
+    }
+    Ok(())
+}
+
+fn export(file: &Path, dir: &Path) -> Result<()> {
+    let rf = RunFile::open(file)?;
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "frames".into());
+    let mut series =
+        VtkSeries::create(dir, &stem).with_context(|| format!("creating {}", dir.display()))?;
+    let mut io_err = None;
+    rf.for_each_frame(|frame| {
+        if let Err(e) = series.add(&frame) {
+            io_err = Some(e);
+        }
+        Ok(())
+    })?;
+    if let Some(e) = io_err {
+        return Err(e).context(format!("writing into {}", dir.display()));
+    }
+    let (pvd, n) = series.finish()?;
+    println!("wrote {n} .vtu frames and {}", pvd.display());
+    Ok(())
+}
+
+fn bench(what: &str, max_exp: u32) -> Result<()> {
+    if cfg!(debug_assertions) {
+        eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
+    }
+    if what == "neighbours" {
+        let sizes: Vec<usize> = (4..=max_exp.max(4)).map(|e| 10usize.pow(e)).collect();
+        let mut rows = isph::bench::neighbours::<2>(&sizes, 11_000);
+        rows.extend(isph::bench::neighbours::<3>(&sizes, 11_000));
+        println!(
+            "neighbour search: cell list, h = 1.3 dx (radius 2.6 dx), jittered lattice, {} threads",
+            rayon::current_num_threads()
+        );
+        println!(
+            "| dim | particles | neighbours/particle | build ns/particle | traversal ns/particle | total ms | brute force ms | cell list / brute force |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+        for r in rows {
+            let total = r.build_s + r.traverse_s;
+            let brute = r
+                .brute_s
+                .map(|b| format!("{:.1}", b * 1e3))
+                .unwrap_or_else(|| "—".into());
+            let ratio = r
+                .brute_s
+                .map(|b| format!("{:.4}", total / b))
+                .unwrap_or_else(|| "—".into());
+            println!(
+                "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {brute} | {ratio} |",
+                r.dim,
+                r.n,
+                r.mean_neighbours,
+                r.build_s / r.n as f64 * 1e9,
+                r.traverse_s / r.n as f64 * 1e9,
+                total * 1e3
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,8 @@
+//! Output: MCAP run files (primary), VTK export for ParaView, CSV tables.
+
+pub mod frame;
+pub mod mcap;
+pub mod vtk;
+
+pub use frame::{FieldData, Frame};
+pub use mcap::{McapWriter, OutputError, RunFile, RunSummary};

@@ -1,0 +1,148 @@
+//! Particle state as a structure of arrays, one code for 2-D and 3-D (const generic `D`).
+//!
+//! A particle's *kind* says which physics moves it; it is data on the particle and may change during a
+//! run (melting, solidification), so all particles live in one set and each module iterates over the
+//! kinds it owns.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+/// What moves a particle (DESIGN.md, "Particle kinds and phase change").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum Kind {
+    /// Moved by the pressure scheme (water, molten metal, molten flux).
+    Fluid = 0,
+    /// Fixed or prescribed; takes part in the pressure solve as a wall (base metal below melting).
+    Solid = 1,
+    /// Fixed boundary and dummy layers (tank walls).
+    Wall = 2,
+    /// Moved by DEM (flux powder).
+    Grain = 3,
+    /// Moved by a prescribed velocity (welding wire).
+    Driven = 4,
+}
+
+impl Kind {
+    /// All kinds, in code order.
+    pub const ALL: [Kind; 5] = [
+        Kind::Fluid,
+        Kind::Solid,
+        Kind::Wall,
+        Kind::Grain,
+        Kind::Driven,
+    ];
+
+    /// Name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Fluid => "fluid",
+            Kind::Solid => "solid",
+            Kind::Wall => "wall",
+            Kind::Grain => "grain",
+            Kind::Driven => "driven",
+        }
+    }
+
+    /// Kind from its numeric code (as stored in output files).
+    pub fn from_code(code: u8) -> Option<Kind> {
+        Kind::ALL.get(code as usize).copied()
+    }
+
+    /// True for kinds that never move by themselves (walls and solids bound the fluid).
+    pub fn is_boundary(self) -> bool {
+        matches!(self, Kind::Wall | Kind::Solid)
+    }
+}
+
+/// Vector type of a `D`-dimensional particle quantity.
+pub type Vector<const D: usize> = SVector<f64, D>;
+
+/// Particle arrays. Index `i` is the particle id for the whole run (particles are never reordered).
+#[derive(Debug, Clone, Default)]
+pub struct Particles<const D: usize> {
+    /// Positions [m].
+    pub x: Vec<Vector<D>>,
+    /// Velocities [m/s].
+    pub v: Vec<Vector<D>>,
+    /// Masses [kg].
+    pub mass: Vec<f64>,
+    /// Densities [kg/m³].
+    pub rho: Vec<f64>,
+    /// Pressures [Pa].
+    pub p: Vec<f64>,
+    /// Kind per particle.
+    pub kind: Vec<Kind>,
+    /// Index into the scene's materials.
+    pub material: Vec<u16>,
+    /// Index into the scene's bodies (the body that created the particle).
+    pub body: Vec<u16>,
+    /// For particles made by a `container` shape: layer counted from the inside (1 = next to the
+    /// contents, 2.. = dummy layers). 0 for every other particle.
+    pub wall_layer: Vec<u8>,
+}
+
+impl<const D: usize> Particles<D> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends one particle at rest with pressure zero.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        x: Vector<D>,
+        v: Vector<D>,
+        mass: f64,
+        rho: f64,
+        kind: Kind,
+        material: u16,
+        body: u16,
+        wall_layer: u8,
+    ) {
+        self.x.push(x);
+        self.v.push(v);
+        self.mass.push(mass);
+        self.rho.push(rho);
+        self.p.push(0.0);
+        self.kind.push(kind);
+        self.material.push(material);
+        self.body.push(body);
+        self.wall_layer.push(wall_layer);
+    }
+
+    /// Volume m/ρ of particle `i` [m^D].
+    #[inline]
+    pub fn volume(&self, i: usize) -> f64 {
+        self.mass[i] / self.rho[i]
+    }
+
+    /// Number of particles of each kind, indexed by `Kind as usize`.
+    pub fn count_by_kind(&self) -> [usize; 5] {
+        let mut c = [0; 5];
+        for k in &self.kind {
+            c[*k as usize] += 1;
+        }
+        c
+    }
+
+    /// Bytes held by the arrays (for memory estimates).
+    pub fn bytes_per_particle() -> usize {
+        2 * D * 8 + 3 * 8 + 1 + 2 + 2 + 1
+    }
+
+    /// Kinetic energy Σ ½ m |v|² of the particles of `kind` [J (per metre in 2-D)].
+    pub fn kinetic_energy(&self, kind: Kind) -> f64 {
+        (0..self.len())
+            .filter(|&i| self.kind[i] == kind)
+            .map(|i| 0.5 * self.mass[i] * self.v[i].norm_squared())
+            .sum()
+    }
+}

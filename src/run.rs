@@ -1,0 +1,151 @@
+//! Running a scene end to end: dimension dispatch, the MCAP observer, and the `check` report.
+
+use crate::geometry;
+use crate::output::{Frame, McapWriter, OutputError};
+use crate::particles::{Kind, Particles};
+use crate::scene::Scene;
+use crate::sim::{Observer, RunOutcome, SimError, Simulation, Status};
+use crate::timestep;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+/// Writes frames and diagnostics to an MCAP file and forwards progress to another observer.
+pub struct McapObserver<'a> {
+    /// The open run file.
+    pub writer: McapWriter,
+    /// Receives progress calls (a progress bar, or [`crate::sim::Discard`]).
+    pub progress: &'a mut dyn Observer,
+}
+
+impl Observer for McapObserver<'_> {
+    fn frame(&mut self, frame: &Frame) -> Result<(), OutputError> {
+        self.writer.write_frame(frame)?;
+        self.progress.frame(frame)
+    }
+    fn step(&mut self, t: f64, record: &serde_json::Value) -> Result<(), OutputError> {
+        self.writer.write_diagnostics(t, record)?;
+        self.progress.step(t, record)
+    }
+    fn progress(&mut self, t: f64, dt: f64, t_end: f64, step: u64) {
+        self.progress.progress(t, dt, t_end, step);
+    }
+}
+
+/// Start metadata of a run file: program version, scene name, dimension, resolved scene.
+pub fn start_metadata(scene: &Scene) -> BTreeMap<String, String> {
+    BTreeMap::from([
+        ("program".to_string(), "isph".to_string()),
+        ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (
+            "scene_name".to_string(),
+            scene.name.clone().unwrap_or_default(),
+        ),
+        ("dim".to_string(), scene.dim.to_string()),
+        ("physics".to_string(), scene.enabled_physics().join(",")),
+        ("scene".to_string(), scene.to_toml()),
+    ])
+}
+
+/// Runs a validated scene, writing `out`. The file is finished whatever happens after it was
+/// created: its `isph.end` metadata says `completed`, `interrupted` or `failed` with the message.
+pub fn run_to_file(
+    scene: Scene,
+    out: &Path,
+    progress: &mut dyn Observer,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, SimError> {
+    match scene.dim {
+        2 => run_dim::<2>(scene, out, progress, stop),
+        _ => run_dim::<3>(scene, out, progress, stop),
+    }
+}
+
+fn run_dim<const D: usize>(
+    scene: Scene,
+    out: &Path,
+    progress: &mut dyn Observer,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, SimError> {
+    let mut sim = Simulation::<D>::new(scene)?;
+    let writer = McapWriter::create(out, start_metadata(&sim.scene))?;
+    let mut obs = McapObserver { writer, progress };
+    let result = sim.run(&mut obs, stop);
+    let (status, message, steps, t) = match &result {
+        Ok(o) => (
+            o.status.label(),
+            match &o.status {
+                Status::Failed(m) => m.clone(),
+                _ => String::new(),
+            },
+            o.steps,
+            o.t,
+        ),
+        Err(e) => ("failed", e.to_string(), sim.step, sim.t),
+    };
+    obs.writer.finish(BTreeMap::from([
+        ("status".to_string(), status.to_string()),
+        ("message".to_string(), message),
+        ("steps".to_string(), steps.to_string()),
+        ("t".to_string(), format!("{t:e}")),
+    ]))?;
+    result
+}
+
+/// What `isph check` reports about a scene.
+#[derive(Debug, Clone)]
+pub struct CheckReport {
+    /// Body name, kind and particle count.
+    pub bodies: Vec<(String, Kind, usize)>,
+    /// Total particles.
+    pub particles: usize,
+    /// Estimated peak memory [bytes].
+    pub memory_bytes: f64,
+    /// Time-step limits at the reference speed, and that speed [m/s].
+    pub limits: Vec<timestep::Limit>,
+    /// Reference speed used for the CFL limit [m/s].
+    pub reference_speed: f64,
+    /// Physics tables present.
+    pub physics: Vec<&'static str>,
+}
+
+/// Builds the particles (running every geometric check) and estimates cost and limits.
+pub fn check(scene: &Scene) -> Result<CheckReport, SimError> {
+    match scene.dim {
+        2 => check_dim::<2>(scene),
+        _ => check_dim::<3>(scene),
+    }
+}
+
+fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
+    let parts: Particles<D> = geometry::build::<D>(scene)?;
+    let counts = geometry::count_per_body::<D>(scene);
+    let bodies = counts
+        .iter()
+        .map(|(b, n)| (b.name.clone(), b.kind, *n))
+        .collect();
+    let n = parts.len() as f64;
+    // Neighbours within 2h on the initial lattice: volume of the support ball over dx^D.
+    let support = 2.0 * scene.h_over_dx;
+    let per = if D == 2 {
+        std::f64::consts::PI * support * support
+    } else {
+        4.0 / 3.0 * std::f64::consts::PI * support.powi(3)
+    };
+    let neighbour_bytes = n * per * 4.0;
+    let state_bytes = n * Particles::<D>::bytes_per_particle() as f64 * 2.0; // state + last good copy
+    let speed = timestep::reference_speed(scene, &parts);
+    let limits = if scene.fluid.is_some() {
+        timestep::limits(scene, speed)
+    } else {
+        Vec::new()
+    };
+    Ok(CheckReport {
+        bodies,
+        particles: parts.len(),
+        memory_bytes: neighbour_bytes + state_bytes,
+        limits,
+        reference_speed: speed,
+        physics: scene.enabled_physics(),
+    })
+}

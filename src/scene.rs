@@ -1,0 +1,617 @@
+//! Scene files: the TOML schema, `--set` overrides and validation.
+//!
+//! Every struct refuses unknown keys. [`Scene::validate`] checks values and names the key, the value and
+//! what is allowed; geometric checks that need particles (bodies outside the domain, overlapping bodies)
+//! are done by [`crate::geometry::build`].
+
+use crate::kernel::KernelKind;
+use crate::particles::Kind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Errors in a scene: reading, parsing, or a value out of range.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        /// File path.
+        path: String,
+        /// Underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Malformed TOML, an unknown key, a missing key or a value of the wrong type (toml's message
+    /// carries the line and column).
+    #[error("{origin}: {message}")]
+    Parse {
+        /// Where the text came from (the file, possibly after `--set` overrides).
+        origin: String,
+        /// Parser message.
+        message: String,
+    },
+    /// A `--set key=value` argument that cannot be applied.
+    #[error("--set {arg}: {reason}")]
+    Override {
+        /// The argument as given.
+        arg: String,
+        /// Why it cannot be applied.
+        reason: String,
+    },
+    /// A value outside its allowed range.
+    #[error("scene key `{key}` = {value}: {allowed}")]
+    Invalid {
+        /// Dotted key path, e.g. `time.t_end` or `bodies[1].shape.min`.
+        key: String,
+        /// The value found.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+impl SceneError {
+    /// Shorthand for [`SceneError::Invalid`].
+    pub fn invalid(
+        key: impl Into<String>,
+        value: impl std::fmt::Debug,
+        allowed: impl Into<String>,
+    ) -> Self {
+        SceneError::Invalid {
+            key: key.into(),
+            value: format!("{value:?}"),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+fn default_h_over_dx() -> f64 {
+    1.3
+}
+fn default_layers() -> usize {
+    3
+}
+fn default_true() -> bool {
+    true
+}
+
+/// A whole scene, as read from TOML.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene name (defaults to the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text shown by `isph check`.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Number of space dimensions, 2 or 3.
+    pub dim: usize,
+    /// Initial particle spacing [m].
+    pub dx: f64,
+    /// Smoothing kernel.
+    #[serde(default)]
+    pub kernel: KernelKind,
+    /// Smoothing length over particle spacing, in [1, 3].
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: f64,
+    /// Gravitational acceleration [m/s²], `dim` components (zero if absent).
+    #[serde(default)]
+    pub gravity: Option<Vec<f64>>,
+    /// Simulation box.
+    pub domain: DomainSpec,
+    /// Time control.
+    pub time: TimeSpec,
+    /// Materials, referred to by name from the bodies.
+    pub materials: Vec<Material>,
+    /// Bodies that create particles.
+    pub bodies: Vec<Body>,
+    /// Fluid physics (pressure scheme); absent = no fluid dynamics.
+    #[serde(default)]
+    pub fluid: Option<toml::Table>,
+    /// DEM physics; absent = no DEM.
+    #[serde(default)]
+    pub dem: Option<toml::Table>,
+    /// Thermal physics; absent = no temperature field.
+    #[serde(default)]
+    pub thermal: Option<toml::Table>,
+}
+
+/// The simulation box.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Lower corner [m].
+    pub min: Vec<f64>,
+    /// Upper corner [m].
+    pub max: Vec<f64>,
+    /// Periodic flag per axis (all false if absent).
+    #[serde(default)]
+    pub periodic: Option<Vec<bool>>,
+}
+
+/// Time control.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// End time [s].
+    pub t_end: f64,
+    /// Fixed time step [s]; if absent the step follows the CFL number.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// CFL number C in dt = C h / u_max, in (0, 1]; default 0.2.
+    #[serde(default)]
+    pub cfl: Option<f64>,
+    /// Simulated time between output frames [s].
+    pub output_interval: f64,
+    /// Accept a fixed dt beyond a stability limit (for stability studies).
+    #[serde(default)]
+    pub allow_unstable: bool,
+    /// Stop after this many steps even before `t_end`.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
+}
+
+/// A material.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Name used by bodies.
+    pub name: String,
+    /// Reference density ρ0 [kg/m³].
+    pub density: f64,
+    /// Dynamic viscosity μ [Pa·s].
+    #[serde(default)]
+    pub viscosity: f64,
+}
+
+/// A body: a shape filled with particles of one kind and material.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    /// Name shown in `isph check` and in errors.
+    pub name: String,
+    /// Kind of the particles it creates.
+    pub kind: Kind,
+    /// Material name.
+    pub material: String,
+    /// Geometry.
+    pub shape: Shape,
+    /// Initial velocity [m/s] (zero if absent).
+    #[serde(default)]
+    pub velocity: Option<Vec<f64>>,
+}
+
+/// Shapes that generate particle lattices (square/cubic lattice of spacing `dx`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// Box filled with particles at `min + (i + ½) dx`.
+    Box {
+        /// Lower corner [m].
+        min: Vec<f64>,
+        /// Upper corner [m].
+        max: Vec<f64>,
+    },
+    /// Walls of `layers` particle layers around the inner box `min..max` (the container's inside),
+    /// on the same lattice as a `box` with the same corners; open at the top (last axis) by default.
+    Container {
+        /// Inner lower corner [m].
+        min: Vec<f64>,
+        /// Inner upper corner [m].
+        max: Vec<f64>,
+        /// Number of layers (1 wall layer + dummy layers), ≥ 1; default 3.
+        #[serde(default = "default_layers")]
+        layers: usize,
+        /// No wall on the upper face of the last axis.
+        #[serde(default = "default_true")]
+        open_top: bool,
+    },
+    /// Disc (2-D) or sphere (3-D) filled on the lattice.
+    Ball {
+        /// Centre [m].
+        centre: Vec<f64>,
+        /// Radius [m].
+        radius: f64,
+    },
+}
+
+impl Scene {
+    /// Reads and validates a scene file, applying `--set key=value` overrides first.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut scene = Scene::parse(&text, &path.display().to_string(), overrides)?;
+        if scene.name.is_none() {
+            scene.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Parses TOML text (without validating values). `origin` names the text in messages.
+    pub fn parse(text: &str, origin: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+        if overrides.is_empty() {
+            return toml::from_str(text).map_err(|e| SceneError::Parse {
+                origin: origin.to_string(),
+                message: e.to_string(),
+            });
+        }
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| SceneError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        for arg in overrides {
+            apply_override(&mut table, arg)?;
+        }
+        let rewritten = toml::to_string(&table).map_err(|e| SceneError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        toml::from_str(&rewritten).map_err(|e| SceneError::Parse {
+            origin: format!("{origin} (after --set overrides; lines refer to the rewritten scene)"),
+            message: e.to_string(),
+        })
+    }
+
+    /// The scene as TOML (resolved: defaults filled, overrides applied).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# scene could not be serialised: {e}"))
+    }
+
+    /// Smoothing length h = h_over_dx · dx [m].
+    pub fn h(&self) -> f64 {
+        self.h_over_dx * self.dx
+    }
+
+    /// Gravity with `dim` components (zeros if absent).
+    pub fn gravity(&self) -> Vec<f64> {
+        self.gravity.clone().unwrap_or_else(|| vec![0.0; self.dim])
+    }
+
+    /// Periodic flags with `dim` entries.
+    pub fn periodic(&self) -> Vec<bool> {
+        self.domain
+            .periodic
+            .clone()
+            .unwrap_or_else(|| vec![false; self.dim])
+    }
+
+    /// Index of the material called `name`.
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+
+    /// Names of the physics modules this scene enables.
+    pub fn enabled_physics(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.fluid.is_some() {
+            v.push("fluid");
+        }
+        if self.dem.is_some() {
+            v.push("dem");
+        }
+        if self.thermal.is_some() {
+            v.push("thermal");
+        }
+        v
+    }
+
+    /// Checks every value that can be checked without building particles.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if self.dim != 2 && self.dim != 3 {
+            return Err(SceneError::invalid("dim", self.dim, "must be 2 or 3"));
+        }
+        positive("dx", self.dx)?;
+        if !(1.0..=3.0).contains(&self.h_over_dx) {
+            return Err(SceneError::invalid(
+                "h_over_dx",
+                self.h_over_dx,
+                "must be in [1, 3] (1.2–1.5 is usual)",
+            ));
+        }
+        if let Some(g) = &self.gravity {
+            vector("gravity", g, self.dim)?;
+        }
+        let d = &self.domain;
+        vector("domain.min", &d.min, self.dim)?;
+        vector("domain.max", &d.max, self.dim)?;
+        for k in 0..self.dim {
+            if d.max[k] <= d.min[k] {
+                return Err(SceneError::invalid(
+                    format!("domain.max[{k}]"),
+                    d.max[k],
+                    format!("must exceed domain.min[{k}] = {}", d.min[k]),
+                ));
+            }
+        }
+        if let Some(p) = &d.periodic {
+            if p.len() != self.dim {
+                return Err(SceneError::invalid(
+                    "domain.periodic",
+                    p,
+                    format!("must have {} entries (dim)", self.dim),
+                ));
+            }
+            let support = 2.0 * self.h();
+            for k in 0..self.dim {
+                if p[k] && d.max[k] - d.min[k] < 3.0 * support {
+                    return Err(SceneError::invalid(
+                        format!("domain.periodic[{k}]"),
+                        true,
+                        format!(
+                            "a periodic axis must be at least 3 kernel supports long ({:.4e} m); it is {:.4e} m",
+                            3.0 * support,
+                            d.max[k] - d.min[k]
+                        ),
+                    ));
+                }
+            }
+        }
+        let t = &self.time;
+        positive("time.t_end", t.t_end)?;
+        if let Some(dt) = t.dt {
+            positive("time.dt", dt)?;
+        }
+        if let Some(c) = t.cfl
+            && !(c > 0.0 && c <= 1.0)
+        {
+            return Err(SceneError::invalid("time.cfl", c, "must be in (0, 1]"));
+        }
+        positive("time.output_interval", t.output_interval)?;
+        if t.max_steps == Some(0) {
+            return Err(SceneError::invalid("time.max_steps", 0, "must be ≥ 1"));
+        }
+        if self.materials.is_empty() {
+            return Err(SceneError::invalid(
+                "materials",
+                "[]",
+                "at least one [[materials]] entry is needed",
+            ));
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            positive(&format!("materials[{i}].density"), m.density)?;
+            if !(m.viscosity >= 0.0 && m.viscosity.is_finite()) {
+                return Err(SceneError::invalid(
+                    format!("materials[{i}].viscosity"),
+                    m.viscosity,
+                    "must be ≥ 0 and finite",
+                ));
+            }
+            if self.materials[..i].iter().any(|o| o.name == m.name) {
+                return Err(SceneError::invalid(
+                    format!("materials[{i}].name"),
+                    &m.name,
+                    "material names must be unique",
+                ));
+            }
+        }
+        if self.bodies.is_empty() {
+            return Err(SceneError::invalid(
+                "bodies",
+                "[]",
+                "at least one [[bodies]] entry is needed",
+            ));
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            let key = |s: &str| format!("bodies[{i}].{s}");
+            if self.material_index(&b.material).is_none() {
+                let names: Vec<&str> = self.materials.iter().map(|m| m.name.as_str()).collect();
+                return Err(SceneError::invalid(
+                    key("material"),
+                    &b.material,
+                    format!("must name a material, one of {names:?}"),
+                ));
+            }
+            if self.bodies[..i].iter().any(|o| o.name == b.name) {
+                return Err(SceneError::invalid(
+                    key("name"),
+                    &b.name,
+                    "body names must be unique",
+                ));
+            }
+            if let Some(v) = &b.velocity {
+                vector(&key("velocity"), v, self.dim)?;
+            }
+            match &b.shape {
+                Shape::Box { min, max } | Shape::Container { min, max, .. } => {
+                    vector(&key("shape.min"), min, self.dim)?;
+                    vector(&key("shape.max"), max, self.dim)?;
+                    for k in 0..self.dim {
+                        if max[k] <= min[k] {
+                            return Err(SceneError::invalid(
+                                key(&format!("shape.max[{k}]")),
+                                max[k],
+                                format!("must exceed shape.min[{k}] = {}", min[k]),
+                            ));
+                        }
+                        if (max[k] - min[k]) / self.dx < 0.5 {
+                            return Err(SceneError::invalid(
+                                key(&format!("shape.max[{k}]")),
+                                max[k],
+                                format!(
+                                    "the box is thinner than half a particle spacing (dx = {}) along axis {k}",
+                                    self.dx
+                                ),
+                            ));
+                        }
+                    }
+                    if let Shape::Container { layers, .. } = &b.shape
+                        && !(1..=10).contains(layers)
+                    {
+                        return Err(SceneError::invalid(
+                            key("shape.layers"),
+                            layers,
+                            "must be in 1..=10",
+                        ));
+                    }
+                }
+                Shape::Ball { centre, radius } => {
+                    vector(&key("shape.centre"), centre, self.dim)?;
+                    positive(&key("shape.radius"), *radius)?;
+                }
+            }
+        }
+        self.check_particle_budget()?;
+        if self.fluid.is_some() {
+            return Err(not_available("fluid", "the ISPH projection issue"));
+        }
+        if self.dem.is_some() {
+            return Err(not_available("dem", "the DEM issue"));
+        }
+        if self.thermal.is_some() {
+            return Err(not_available("thermal", "the thermal issue"));
+        }
+        Ok(())
+    }
+}
+
+/// Largest number of particles a scene may create (about 40 GB of state and neighbour lists).
+pub const MAX_PARTICLES: f64 = 2e8;
+
+impl Scene {
+    /// Refuses scenes whose lattices would hold more than [`MAX_PARTICLES`] particles, before any
+    /// allocation.
+    fn check_particle_budget(&self) -> Result<(), SceneError> {
+        let mut total = 0.0;
+        for b in &self.bodies {
+            let cells = |min: &[f64], max: &[f64], pad: f64| -> f64 {
+                (0..self.dim)
+                    .map(|k| (max[k] - min[k]) / self.dx + 2.0 * pad + 1.0)
+                    .product()
+            };
+            total += match &b.shape {
+                Shape::Box { min, max } => cells(min, max, 0.0),
+                Shape::Container {
+                    min, max, layers, ..
+                } => cells(min, max, *layers as f64),
+                Shape::Ball { centre, radius } => {
+                    let lo: Vec<f64> = centre.iter().map(|c| c - radius).collect();
+                    let hi: Vec<f64> = centre.iter().map(|c| c + radius).collect();
+                    cells(&lo, &hi, 1.0)
+                }
+            };
+        }
+        if total.is_nan() || total > MAX_PARTICLES {
+            return Err(SceneError::invalid(
+                "dx",
+                self.dx,
+                format!(
+                    "the bodies would create about {total:.3e} particles; at most {MAX_PARTICLES:e} are allowed"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn not_available(table: &str, issue: &str) -> SceneError {
+    SceneError::invalid(
+        table,
+        format!("[{table}]"),
+        format!(
+            "this build of isph has no `{table}` physics yet (planned in {issue}); remove the table"
+        ),
+    )
+}
+
+/// Checks that `v` is finite and > 0.
+pub(crate) fn positive(key: &str, v: f64) -> Result<(), SceneError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneError::invalid(key, v, "must be > 0 and finite"))
+    }
+}
+
+/// Checks that `v` has `dim` finite components.
+pub(crate) fn vector(key: &str, v: &[f64], dim: usize) -> Result<(), SceneError> {
+    if v.len() != dim {
+        return Err(SceneError::invalid(
+            key,
+            v,
+            format!("must have {dim} components (dim = {dim})"),
+        ));
+    }
+    if let Some(k) = v.iter().position(|c| !c.is_finite()) {
+        return Err(SceneError::invalid(
+            format!("{key}[{k}]"),
+            v[k],
+            "must be finite",
+        ));
+    }
+    Ok(())
+}
+
+/// Applies one `key.path=value` override to a TOML table. Numeric path segments index arrays
+/// (`bodies.0.shape.max=[1.0, 2.0]`). The value is read as TOML, or as a string if that fails.
+fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), SceneError> {
+    let err = |reason: String| SceneError::Override {
+        arg: arg.to_string(),
+        reason,
+    };
+    let (path, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| err("expected key=value".into()))?;
+    let path = path.trim();
+    if path.is_empty() {
+        return Err(err("empty key".into()));
+    }
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.trim().to_string()),
+    };
+    let segments: Vec<&str> = path.split('.').collect();
+    let (last, parents) = segments
+        .split_last()
+        .ok_or_else(|| err("empty key".into()))?;
+    let mut node: &mut toml::Value = table
+        .entry(parents.first().copied().unwrap_or(last).to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if parents.is_empty() {
+        *node = value;
+        return Ok(());
+    }
+    for seg in parents.iter().skip(1).chain(std::iter::once(last)) {
+        node = match node {
+            toml::Value::Table(t) => t
+                .entry(seg.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+            toml::Value::Array(a) => {
+                let i: usize = seg
+                    .parse()
+                    .map_err(|_| err(format!("`{seg}` must be an array index")))?;
+                let len = a.len();
+                a.get_mut(i).ok_or_else(|| {
+                    err(format!("index {i} out of range (array has {len} entries)"))
+                })?
+            }
+            _ => return Err(err(format!("`{seg}` is below a value that is not a table"))),
+        };
+    }
+    *node = value;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn override_sets_nested_and_indexed_keys() {
+        let mut t: toml::Table = toml::from_str("a = 1\n[b]\nc = 2\n[[d]]\ne = [1.0]\n").unwrap();
+        apply_override(&mut t, "b.c=3.5").unwrap();
+        apply_override(&mut t, "d.0.e=[2.0, 3.0]").unwrap();
+        apply_override(&mut t, "name=tank").unwrap();
+        assert_eq!(t["b"]["c"].as_float(), Some(3.5));
+        assert_eq!(t["d"][0]["e"][1].as_float(), Some(3.0));
+        assert_eq!(t["name"].as_str(), Some("tank"));
+        assert!(apply_override(&mut t, "d.7.e=1").is_err());
+        assert!(apply_override(&mut t, "a.x=1").is_err());
+        assert!(apply_override(&mut t, "novalue").is_err());
+    }
+}

@@ -1,0 +1,293 @@
+//! The simulation: owns the particle state and the enabled physics modules, runs the time loop,
+//! applies the stop rules and hands frames and diagnostics to observers (which write files and
+//! show progress; the physics writes nothing itself).
+
+use crate::geometry;
+use crate::kernel::Kernel;
+use crate::neighbours::{Domain, NeighbourList};
+use crate::output::{Frame, OutputError};
+use crate::particles::Particles;
+use crate::scene::{Scene, SceneError};
+use crate::timestep;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Invalid scene.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Output failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A particle quantity became NaN or infinite.
+    #[error(
+        "non-finite {field} at particle {particle} (position {position:?}) at t = {t:.6e} s, step {step}"
+    )]
+    NonFinite {
+        /// Which quantity.
+        field: &'static str,
+        /// Particle id.
+        particle: usize,
+        /// Its last position.
+        position: Vec<f64>,
+        /// Simulated time.
+        t: f64,
+        /// Step.
+        step: u64,
+    },
+    /// A particle left the domain.
+    #[error(
+        "particle {particle} left the domain at position {position:?} at t = {t:.6e} s, step {step}"
+    )]
+    LeftDomain {
+        /// Particle id.
+        particle: usize,
+        /// Its position.
+        position: Vec<f64>,
+        /// Simulated time.
+        t: f64,
+        /// Step.
+        step: u64,
+    },
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Reached `t_end` or `max_steps`.
+    Completed,
+    /// Stopped by the stop flag (Ctrl-C).
+    Interrupted,
+    /// Stopped by a stop rule; the message says which, where and when.
+    Failed(String),
+}
+
+impl Status {
+    /// `completed`, `interrupted` or `failed`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::Interrupted => "interrupted",
+            Status::Failed(_) => "failed",
+        }
+    }
+}
+
+/// Summary of a finished run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// How it ended.
+    pub status: Status,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached [s].
+    pub t: f64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Frames handed to the observer.
+    pub frames: u64,
+}
+
+/// Receives what a run produces. Errors stop the run.
+pub trait Observer {
+    /// A particle frame (the initial state, every output interval, and the last state).
+    fn frame(&mut self, frame: &Frame) -> Result<(), OutputError>;
+    /// The diagnostics record of one step.
+    fn step(&mut self, t: f64, record: &serde_json::Value) -> Result<(), OutputError>;
+    /// Progress after each step.
+    fn progress(&mut self, _t: f64, _dt: f64, _t_end: f64, _step: u64) {}
+}
+
+/// An observer that keeps nothing (for tests and benchmarks).
+pub struct Discard;
+
+impl Observer for Discard {
+    fn frame(&mut self, _: &Frame) -> Result<(), OutputError> {
+        Ok(())
+    }
+    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), OutputError> {
+        Ok(())
+    }
+}
+
+/// State and modules of one run in `D` dimensions.
+pub struct Simulation<const D: usize> {
+    /// The validated scene.
+    pub scene: Scene,
+    /// Particle state.
+    pub particles: Particles<D>,
+    /// Simulation box.
+    pub domain: Domain<D>,
+    /// Smoothing kernel.
+    pub kernel: Kernel<D>,
+    /// Neighbour list of the current step, shared by all modules.
+    pub neighbours: NeighbourList,
+    /// Simulated time [s].
+    pub t: f64,
+    /// Steps taken.
+    pub step: u64,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Builds particles and modules from a validated scene.
+    pub fn new(scene: Scene) -> Result<Self, SimError> {
+        let particles = geometry::build::<D>(&scene)?;
+        let domain = geometry::domain::<D>(&scene);
+        let kernel = Kernel::<D>::new(scene.kernel, scene.h());
+        Ok(Simulation {
+            scene,
+            particles,
+            domain,
+            kernel,
+            neighbours: NeighbourList::default(),
+            t: 0.0,
+            step: 0,
+        })
+    }
+
+    /// The current state as an output frame.
+    pub fn frame(&self) -> Frame {
+        Frame::from_particles(&self.particles, self.t, self.step, Vec::new())
+    }
+
+    /// The step the next iteration will take: the scene's fixed dt, or the tightest stability
+    /// limit, or (with no physics that moves anything) the output interval.
+    fn next_dt(&self) -> f64 {
+        let limits = timestep::limits(&self.scene, 0.0);
+        let dt = match (self.scene.time.dt, timestep::tightest(&limits)) {
+            (Some(dt), _) => dt,
+            (None, Some(l)) if !self.scene.enabled_physics().is_empty() => l.dt,
+            _ => self.scene.time.output_interval,
+        };
+        dt.min(self.scene.time.t_end - self.t)
+            .max(f64::MIN_POSITIVE)
+    }
+
+    /// One time step: neighbour search once, then every enabled module in order.
+    pub fn advance(&mut self, dt: f64) -> Result<serde_json::Value, SimError> {
+        let t0 = Instant::now();
+        self.neighbours =
+            NeighbourList::build(&self.particles.x, self.kernel.support(), &self.domain);
+        let t_nb = t0.elapsed().as_secs_f64();
+        self.t += dt;
+        self.step += 1;
+        self.check_state()?;
+        Ok(serde_json::json!({
+            "step": self.step,
+            "t": self.t,
+            "dt": dt,
+            "particles": self.particles.len(),
+            "neighbour_entries": self.neighbours.entries(),
+            "wall_neighbours_s": t_nb,
+            "wall_step_s": t0.elapsed().as_secs_f64(),
+        }))
+    }
+
+    /// Stop rules on the state after a step: non-finite values and particles outside the domain.
+    fn check_state(&self) -> Result<(), SimError> {
+        let p = &self.particles;
+        for i in 0..p.len() {
+            let bad = if !p.x[i].iter().all(|c| c.is_finite()) {
+                Some("position")
+            } else if !p.v[i].iter().all(|c| c.is_finite()) {
+                Some("velocity")
+            } else if !p.p[i].is_finite() {
+                Some("pressure")
+            } else if !p.rho[i].is_finite() {
+                Some("density")
+            } else {
+                None
+            };
+            if let Some(field) = bad {
+                return Err(SimError::NonFinite {
+                    field,
+                    particle: i,
+                    position: p.x[i].iter().copied().collect(),
+                    t: self.t,
+                    step: self.step,
+                });
+            }
+            if !self.domain.contains(&p.x[i]) {
+                return Err(SimError::LeftDomain {
+                    particle: i,
+                    position: p.x[i].iter().copied().collect(),
+                    t: self.t,
+                    step: self.step,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs to `t_end` (or `max_steps`), or until `stop` is set. The observer receives the initial
+    /// frame, a frame per output interval and the final state; a stop rule ends the run with
+    /// [`Status::Failed`] after the last good frame has been handed over.
+    pub fn run(
+        &mut self,
+        observer: &mut dyn Observer,
+        stop: &AtomicBool,
+    ) -> Result<RunOutcome, SimError> {
+        let start = Instant::now();
+        let t_end = self.scene.time.t_end;
+        let interval = self.scene.time.output_interval;
+        let max_steps = self.scene.time.max_steps.unwrap_or(u64::MAX);
+        let mut frames = 0u64;
+        observer.frame(&self.frame())?;
+        frames += 1;
+        let mut next_output = interval;
+        let mut last_frame_step = self.step;
+        let mut last_good = self.particles.clone();
+        let (mut last_t, mut last_step) = (self.t, self.step);
+        let status = loop {
+            if stop.load(Ordering::Relaxed) {
+                break Status::Interrupted;
+            }
+            if self.t >= t_end * (1.0 - 1e-12) || self.step >= max_steps {
+                break Status::Completed;
+            }
+            let dt = self.next_dt();
+            match self.advance(dt) {
+                Ok(record) => {
+                    observer.step(self.t, &record)?;
+                    observer.progress(self.t, dt, t_end, self.step);
+                }
+                Err(SimError::Output(e)) => return Err(SimError::Output(e)),
+                Err(e) => {
+                    // Hand over the last state that passed the checks, unless it is already out.
+                    if last_step != last_frame_step {
+                        self.particles = last_good;
+                        self.t = last_t;
+                        self.step = last_step;
+                        observer.frame(&self.frame())?;
+                        frames += 1;
+                    }
+                    break Status::Failed(e.to_string());
+                }
+            }
+            if self.t >= next_output * (1.0 - 1e-9) {
+                observer.frame(&self.frame())?;
+                frames += 1;
+                last_frame_step = self.step;
+                while next_output <= self.t * (1.0 + 1e-9) {
+                    next_output += interval;
+                }
+            }
+            last_good.clone_from(&self.particles);
+            (last_t, last_step) = (self.t, self.step);
+        };
+        if matches!(status, Status::Completed | Status::Interrupted) && last_frame_step != self.step
+        {
+            observer.frame(&self.frame())?;
+            frames += 1;
+        }
+        Ok(RunOutcome {
+            status,
+            steps: self.step,
+            t: self.t,
+            wall_s: start.elapsed().as_secs_f64(),
+            frames,
+        })
+    }
+}

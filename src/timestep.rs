@@ -1,0 +1,74 @@
+//! Time-step limits (methods.md §2.7): the step is the smallest of them, and a fixed step beyond
+//! one is an error unless the scene sets `time.allow_unstable`.
+
+use crate::particles::{Kind, Particles};
+use crate::scene::Scene;
+
+/// One stability limit on the time step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    /// Short name: `cfl`, `viscous`, `body_force`.
+    pub name: &'static str,
+    /// Largest stable step [s].
+    pub dt: f64,
+    /// How it is computed, for messages.
+    pub formula: String,
+}
+
+/// Default CFL number when the scene gives none.
+pub const DEFAULT_CFL: f64 = 0.2;
+
+/// Reference velocity for the CFL limit before the flow has developed: the larger of the fastest
+/// initial particle and the free-fall speed √(2 g H) over the fluid's height H.
+pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f64 {
+    let g: f64 = scene.gravity().iter().map(|c| c * c).sum::<f64>().sqrt();
+    let height = crate::geometry::fluid_height(parts) + scene.dx;
+    let v0 = (0..parts.len())
+        .filter(|&i| parts.kind[i] == Kind::Fluid)
+        .map(|i| parts.v[i].norm())
+        .fold(0.0, f64::max);
+    v0.max((2.0 * g * height).sqrt())
+}
+
+/// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step).
+pub fn limits(scene: &Scene, u_max: f64) -> Vec<Limit> {
+    let h = scene.h();
+    let cfl = scene.time.cfl.unwrap_or(DEFAULT_CFL);
+    let mut out = Vec::new();
+    if u_max > 0.0 {
+        // Courant: dt ≤ C h / u_max (Monaghan 1992; methods.md §2.7).
+        out.push(Limit {
+            name: "cfl",
+            dt: cfl * h / u_max,
+            formula: format!("{cfl} h / u_max with h = {h:.4e} m, u_max = {u_max:.4e} m/s"),
+        });
+    }
+    let nu = scene
+        .materials
+        .iter()
+        .map(|m| m.viscosity / m.density)
+        .fold(0.0, f64::max);
+    if nu > 0.0 {
+        // Viscous diffusion: dt ≤ 0.125 h² / ν (Morris et al. 1997, eq. 23).
+        out.push(Limit {
+            name: "viscous",
+            dt: 0.125 * h * h / nu,
+            formula: format!("0.125 h² / ν with ν = {nu:.4e} m²/s"),
+        });
+    }
+    let g: f64 = scene.gravity().iter().map(|c| c * c).sum::<f64>().sqrt();
+    if g > 0.0 {
+        // Body force: dt ≤ 0.25 √(h / |f|) (Monaghan 1992, eq. 4.12).
+        out.push(Limit {
+            name: "body_force",
+            dt: 0.25 * (h / g).sqrt(),
+            formula: format!("0.25 √(h / |g|) with |g| = {g:.4} m/s²"),
+        });
+    }
+    out
+}
+
+/// The most restrictive limit.
+pub fn tightest(limits: &[Limit]) -> Option<&Limit> {
+    limits.iter().min_by(|a, b| a.dt.total_cmp(&b.dt))
+}

@@ -1,0 +1,238 @@
+//! MCAP run files: frames and diagnostics round-trip exactly; a run stopped by the stop flag or by
+//! SIGINT leaves a finished, readable file; VTK export writes arrays that decode to the frame data.
+
+use base64::Engine;
+use isph::output::{FieldData, Frame, McapWriter, RunFile};
+use isph::particles::{Kind, Particles};
+use isph::scene::Scene;
+use isph::sim::{Discard, Observer, Simulation, Status};
+use nalgebra::SVector;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn tank_scene(overrides: &[&str]) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scene::load(&path, &o).expect("tank scene")
+}
+
+fn sample_particles() -> Particles<3> {
+    let mut p = Particles::<3>::default();
+    for i in 0..257 {
+        let f = i as f64;
+        p.push(
+            SVector::<f64, 3>::new(f.sin(), f.cos() * 1e-7, f * 1e3),
+            SVector::<f64, 3>::new(-f, 0.5, f64::MIN_POSITIVE),
+            1.0,
+            1000.0 + f,
+            Kind::ALL[i % 5],
+            0,
+            (i % 3) as u16,
+            0,
+        );
+        p.p[i] = f * std::f64::consts::PI;
+    }
+    p
+}
+
+#[test]
+fn frames_and_diagnostics_round_trip_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rt.mcap");
+    let parts = sample_particles();
+    let frames: Vec<Frame> = (0..4)
+        .map(|k| {
+            let extra = vec![(
+                "temperature".to_string(),
+                (0..parts.len()).map(|i| 300.0 + (i * k) as f64).collect(),
+            )];
+            Frame::from_particles(&parts, 0.125 * k as f64, 10 * k as u64, extra)
+        })
+        .collect();
+    let mut w =
+        McapWriter::create(&path, BTreeMap::from([("scene".into(), "dim = 3".into())])).unwrap();
+    for f in &frames {
+        w.write_frame(f).unwrap();
+        w.write_diagnostics(f.t, &serde_json::json!({"t": f.t, "iterations": 7}))
+            .unwrap();
+    }
+    w.finish(BTreeMap::from([("status".into(), "completed".into())]))
+        .unwrap();
+
+    let rf = RunFile::open(&path).unwrap();
+    let back = rf.frames().unwrap();
+    assert_eq!(
+        back, frames,
+        "frames must round-trip bit for bit (FLOAT64 fields)"
+    );
+    let diags = rf.diagnostics().unwrap();
+    assert_eq!(diags.len(), 4);
+    assert_eq!(diags[3]["iterations"], 7);
+    let s = rf.summary().unwrap();
+    assert_eq!((s.frames, s.steps, s.particles), (4, 4, 257));
+    assert_eq!(s.frame_span, Some((0.0, 0.375)));
+    assert_eq!(s.metadata["isph"]["scene"], "dim = 3");
+    assert_eq!(s.metadata["isph.end"]["status"], "completed");
+    assert!(
+        s.channels
+            .iter()
+            .any(|c| c.0 == "/particles" && c.1 == "foxglove.PointCloud")
+    );
+}
+
+/// Sets the stop flag after a given number of steps, as Ctrl-C would.
+struct StopAfter<'a> {
+    steps: u64,
+    flag: &'a AtomicBool,
+}
+
+impl Observer for StopAfter<'_> {
+    fn frame(&mut self, _: &Frame) -> Result<(), isph::output::OutputError> {
+        Ok(())
+    }
+    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), isph::output::OutputError> {
+        Ok(())
+    }
+    fn progress(&mut self, _: f64, _: f64, _: f64, step: u64) {
+        if step >= self.steps {
+            self.flag.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+#[test]
+fn interrupted_run_leaves_a_readable_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("stopped.mcap");
+    let scene = tank_scene(&["time.output_interval=0.1", "time.dt=0.01"]);
+    let flag = AtomicBool::new(false);
+    let mut obs = StopAfter {
+        steps: 25,
+        flag: &flag,
+    };
+    let out = isph::run::run_to_file(scene, &path, &mut obs, &flag).unwrap();
+    assert_eq!(out.status, Status::Interrupted);
+    assert_eq!(out.steps, 25);
+    let s = RunFile::open(&path).unwrap().summary().unwrap();
+    assert_eq!(s.metadata["isph.end"]["status"], "interrupted");
+    assert_eq!(s.steps, 25);
+    // Frames at t = 0, 0.1, 0.2 and the state at the stop (t = 0.25).
+    assert_eq!(s.frames, 4);
+    let (_, t_last) = s.frame_span.unwrap();
+    assert!((t_last - 0.25).abs() < 1e-9, "last frame at {t_last}");
+}
+
+#[test]
+fn sigint_to_the_binary_leaves_a_readable_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sigint.mcap");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    // A long run with tiny steps, so that the signal arrives mid-run.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "time.dt=1e-6",
+            "--set",
+            "time.t_end=100",
+            "--out",
+        ])
+        .arg(&path)
+        .arg(&scene)
+        .spawn()
+        .unwrap();
+    let mut waited = 0;
+    while waited < 200 && RunFile::open(&path).is_err() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        waited += 1;
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "an interrupted run exits non-zero");
+    let s = RunFile::open(&path).unwrap().summary().unwrap();
+    assert_eq!(s.metadata["isph.end"]["status"], "interrupted");
+    assert!(
+        s.frames >= 2 && s.steps > 0,
+        "{} frames, {} steps",
+        s.frames,
+        s.steps
+    );
+}
+
+#[test]
+fn static_scene_run_keeps_every_particle_in_place() {
+    let scene = tank_scene(&[]);
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let x0 = sim.particles.x.clone();
+    let flag = AtomicBool::new(false);
+    let out = sim.run(&mut Discard, &flag).unwrap();
+    assert_eq!(out.status, Status::Completed);
+    assert!((out.t - 1.0).abs() < 1e-12);
+    assert_eq!(sim.particles.x, x0);
+    // 2000 water + 468 wall particles (0.5/0.01 × 0.4/0.01 = 2000; walls 3 layers around 50 × 50, open top).
+    assert_eq!(sim.particles.count_by_kind()[Kind::Fluid as usize], 2000);
+    assert_eq!(
+        sim.particles.count_by_kind()[Kind::Wall as usize],
+        3 * (50 + 6) + 2 * 3 * 50
+    );
+}
+
+/// Minimal reader for the `.vtu` files isph writes: the decoded bytes of a named DataArray.
+fn vtu_array(doc: &str, name: &str) -> Vec<u8> {
+    let tag = format!("Name=\"{name}\"");
+    let at = doc.find(&tag).unwrap_or_else(|| panic!("no array {name}"));
+    let start = doc[at..].find('>').unwrap() + at + 1;
+    let end = doc[start..].find("</DataArray>").unwrap() + start;
+    let raw = base64::engine::general_purpose::STANDARD
+        .decode(doc[start..end].trim())
+        .unwrap();
+    let len = u64::from_le_bytes(raw[..8].try_into().unwrap()) as usize;
+    assert_eq!(len, raw.len() - 8, "{name}: header byte count");
+    raw[8..].to_vec()
+}
+
+#[test]
+fn vtk_export_decodes_to_the_frame() {
+    let parts = sample_particles();
+    let frame = Frame::from_particles(&parts, 0.5, 3, vec![]);
+    let dir = tempfile::tempdir().unwrap();
+    let mut series = isph::output::vtk::VtkSeries::create(dir.path(), "s").unwrap();
+    series.add(&frame).unwrap();
+    series.add(&frame).unwrap();
+    let (pvd, n) = series.finish().unwrap();
+    assert_eq!(n, 2);
+    let pvd = std::fs::read_to_string(pvd).unwrap();
+    assert!(pvd.contains("file=\"s_00001.vtu\"") && pvd.contains("type=\"Collection\""));
+    let doc = std::fs::read_to_string(dir.path().join("s_00000.vtu")).unwrap();
+    assert!(doc.starts_with("<?xml") && doc.contains("NumberOfPoints=\"257\""));
+    let f64s = |b: Vec<u8>| -> Vec<f64> {
+        b.chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    };
+    let pts = f64s(vtu_array(&doc, "Points"));
+    assert_eq!(pts.len(), 3 * 257);
+    for i in 0..257 {
+        assert_eq!(&pts[3 * i..3 * i + 3], parts.x[i].as_slice());
+    }
+    assert_eq!(f64s(vtu_array(&doc, "pressure")), parts.p);
+    let kinds = vtu_array(&doc, "kind");
+    assert_eq!(
+        kinds,
+        parts.kind.iter().map(|k| *k as u8).collect::<Vec<_>>()
+    );
+    match frame.field("body") {
+        Some(FieldData::U16(b)) => {
+            let bytes: Vec<u8> = b.iter().flat_map(|v| v.to_le_bytes()).collect();
+            assert_eq!(vtu_array(&doc, "body"), bytes);
+        }
+        other => panic!("body field {other:?}"),
+    }
+}
