@@ -1,0 +1,115 @@
+//! Sparse Cholesky LLᵀ through faer, with the symbolic analysis cached per sparsity pattern.
+
+use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{SymbolicCholesky, factorize_symbolic_cholesky};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, Par, Side};
+use sprs::CsMat;
+use std::time::Instant;
+
+/// faer sparse LLᵀ (AMD ordering, simplicial or supernodal as faer chooses). A CSR symmetric matrix
+/// is read as the CSC of the same matrix; only its lower triangle is used.
+#[derive(Default)]
+pub struct Cholesky {
+    /// Pattern (row pointers, column indices) of the last analysed matrix and its analysis.
+    cached: Option<(Vec<usize>, Vec<usize>, SymbolicCholesky<usize>)>,
+    /// Factor values, kept to avoid reallocating when the pattern repeats.
+    values: Vec<f64>,
+}
+
+impl Cholesky {
+    /// A solver with an empty symbolic cache.
+    pub fn new() -> Self {
+        Cholesky::default()
+    }
+}
+
+impl LinearSolver for Cholesky {
+    fn name(&self) -> String {
+        "cholesky".into()
+    }
+
+    fn solve(
+        &mut self,
+        a: &CsMat<f64>,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, SolveError> {
+        check_input(a, b, x, false)?;
+        let n = b.len();
+        let mut stats = SolveStats {
+            unknowns: n,
+            nnz: a.nnz(),
+            iterations: 1,
+            ..Default::default()
+        };
+        if n == 0 {
+            return Ok(stats);
+        }
+        let backend = |e: &dyn std::fmt::Debug| SolveError::Backend(format!("{e:?}"));
+        let ip = a.indptr();
+        let col_ptr = ip.raw_storage();
+        let row_idx = a.indices();
+        let view = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+        let t0 = Instant::now();
+        let reuse = matches!(&self.cached, Some((cp, ri, _)) if cp.as_slice() == col_ptr && ri.as_slice() == row_idx);
+        if !reuse {
+            let sym = factorize_symbolic_cholesky(
+                view,
+                Side::Lower,
+                Default::default(),
+                Default::default(),
+            )
+            .map_err(|e| backend(&e))?;
+            self.cached = Some((col_ptr.to_vec(), row_idx.to_vec(), sym));
+        }
+        stats.reused_symbolic = reuse;
+        stats.setup_s = t0.elapsed().as_secs_f64();
+        let Some((_, _, sym)) = &self.cached else {
+            return Err(SolveError::Backend("symbolic analysis missing".into()));
+        };
+        let t1 = Instant::now();
+        let par = Par::rayon(0);
+        self.values.clear();
+        self.values.resize(sym.len_val(), 0.0);
+        stats.factor_nnz = sym.len_val();
+        let mat = SparseColMatRef::new(view, a.data());
+        let mut buf =
+            MemBuffer::try_new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+                .map_err(|e| backend(&e))?;
+        let llt = sym
+            .factorize_numeric_llt::<f64>(
+                &mut self.values,
+                mat,
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut buf),
+                Default::default(),
+            )
+            .map_err(|e| SolveError::NotPositiveDefinite {
+                detail: format!("Cholesky factorisation failed: {e:?}"),
+            })?;
+        stats.factor_s = t1.elapsed().as_secs_f64();
+        let t2 = Instant::now();
+        let mut rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| b[i]);
+        let mut sbuf = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| backend(&e))?;
+        llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), par, MemStack::new(&mut sbuf));
+        for i in 0..n {
+            x[i] = rhs[(i, 0)];
+        }
+        stats.solve_s = t2.elapsed().as_secs_f64();
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            // A numerically singular factor (tiny pivots) shows as overflow in the solution.
+            return Err(SolveError::NotPositiveDefinite {
+                detail: format!(
+                    "solution entry {index} is {value}: the matrix is numerically singular"
+                ),
+            });
+        }
+        stats.residual = relative_residual(a, b, x);
+        Ok(stats)
+    }
+}

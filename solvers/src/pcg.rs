@@ -1,0 +1,172 @@
+//! Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad 2003, Alg. 9.1).
+
+use crate::ic0::Ic0;
+use crate::vecops::{dot, norm, spmv};
+use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
+use rayon::prelude::*;
+use sprs::CsMat;
+use std::time::Instant;
+
+/// Preconditioner of [`Pcg`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preconditioner {
+    /// Inverse diagonal.
+    Jacobi,
+    /// Incomplete Cholesky with zero fill.
+    Ic0,
+}
+
+/// Conjugate gradients with a preconditioner, a relative tolerance ‖r‖ ≤ tol ‖b‖ and an iteration cap.
+#[derive(Debug, Clone)]
+pub struct Pcg {
+    /// Preconditioner.
+    pub preconditioner: Preconditioner,
+    /// Relative residual tolerance.
+    pub tolerance: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Start from the `x` passed in (the previous solution) instead of zero.
+    pub warm_start: bool,
+}
+
+impl Pcg {
+    /// PCG with the given preconditioner and tolerance, a cap of 10 000 iterations, warm start on.
+    pub fn new(preconditioner: Preconditioner, tolerance: f64) -> Self {
+        Pcg {
+            preconditioner,
+            tolerance,
+            max_iterations: 10_000,
+            warm_start: true,
+        }
+    }
+}
+
+enum Built {
+    Jacobi(Vec<f64>),
+    Ic0(Ic0),
+}
+
+impl Built {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        match self {
+            Built::Jacobi(inv) => z
+                .par_iter_mut()
+                .zip(r.par_iter().zip(inv.par_iter()))
+                .with_min_len(4096)
+                .for_each(|(zi, (ri, di))| *zi = ri * di),
+            Built::Ic0(f) => f.apply(r, z),
+        }
+    }
+}
+
+impl LinearSolver for Pcg {
+    fn name(&self) -> String {
+        let p = match self.preconditioner {
+            Preconditioner::Jacobi => "jacobi",
+            Preconditioner::Ic0 => "ic0",
+        };
+        format!("pcg-{p}({:.0e})", self.tolerance)
+    }
+
+    fn solve(
+        &mut self,
+        a: &CsMat<f64>,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, SolveError> {
+        check_input(a, b, x, self.warm_start)?;
+        let n = b.len();
+        let mut stats = SolveStats {
+            unknowns: n,
+            nnz: a.nnz(),
+            ..Default::default()
+        };
+        let t0 = Instant::now();
+        let pre = match self.preconditioner {
+            Preconditioner::Jacobi => {
+                let mut inv = vec![0.0; n];
+                for (i, row) in a.outer_iterator().enumerate() {
+                    let d = row.get(i).copied().unwrap_or(0.0);
+                    if !(d > 0.0) {
+                        return Err(SolveError::NotPositiveDefinite {
+                            detail: format!("diagonal entry {i} is {d} (must be > 0)"),
+                        });
+                    }
+                    inv[i] = 1.0 / d;
+                }
+                Built::Jacobi(inv)
+            }
+            Preconditioner::Ic0 => {
+                let f = Ic0::new(a)?;
+                stats.factor_nnz = f.nnz();
+                Built::Ic0(f)
+            }
+        };
+        stats.setup_s = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let nb = norm(b);
+        if nb == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            stats.solve_s = t1.elapsed().as_secs_f64();
+            return Ok(stats);
+        }
+        let mut r = vec![0.0; n];
+        if self.warm_start {
+            spmv(a, x, &mut r);
+            r.par_iter_mut()
+                .zip(b.par_iter())
+                .for_each(|(ri, bi)| *ri = bi - *ri);
+        } else {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            r.copy_from_slice(b);
+        }
+        let target = self.tolerance * nb;
+        let mut rnorm = norm(&r);
+        let mut z = vec![0.0; n];
+        let mut p = vec![0.0; n];
+        let mut ap = vec![0.0; n];
+        pre.apply(&r, &mut z);
+        p.copy_from_slice(&z);
+        let mut rz = dot(&r, &z);
+        let mut it = 0;
+        while rnorm > target {
+            if it >= self.max_iterations {
+                return Err(SolveError::NoConvergence {
+                    iterations: it,
+                    residual: rnorm / nb,
+                    tolerance: self.tolerance,
+                });
+            }
+            spmv(a, &p, &mut ap);
+            let pap = dot(&p, &ap);
+            if !(pap > 0.0) {
+                return Err(SolveError::NotPositiveDefinite {
+                    detail: format!("pᵀAp = {pap:e} at iteration {it}"),
+                });
+            }
+            let alpha = rz / pap;
+            x.par_iter_mut()
+                .zip(p.par_iter())
+                .with_min_len(4096)
+                .for_each(|(xi, pi)| *xi += alpha * pi);
+            r.par_iter_mut()
+                .zip(ap.par_iter())
+                .with_min_len(4096)
+                .for_each(|(ri, api)| *ri -= alpha * api);
+            rnorm = norm(&r);
+            pre.apply(&r, &mut z);
+            let rz_new = dot(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            p.par_iter_mut()
+                .zip(z.par_iter())
+                .with_min_len(4096)
+                .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+            it += 1;
+        }
+        stats.iterations = it;
+        stats.solve_s = t1.elapsed().as_secs_f64();
+        stats.residual = relative_residual(a, b, x);
+        Ok(stats)
+    }
+}

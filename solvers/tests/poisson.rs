@@ -1,0 +1,253 @@
+//! Manufactured Poisson problems in 2-D and 3-D: the standard (2d+1)-point Laplacian on the unit
+//! square/cube with Dirichlet walls is exact for u = Π x_k(1 − x_k) (quadratic in each variable, so
+//! the second differences have no truncation error). The discrete solution therefore equals u at the
+//! nodes up to solver error, which is what these tests measure.
+
+use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner, SolveError};
+use sprs::{CsMat, TriMat};
+
+/// −Δ_h on an m^dim interior grid (h = 1/(m+1)), and the rhs for u = Π x(1−x): −Δu = 2 Σ_k Π_{j≠k}.
+fn poisson(dim: usize, m: usize) -> (CsMat<f64>, Vec<f64>, Vec<f64>) {
+    let h = 1.0 / (m + 1) as f64;
+    let n = m.pow(dim as u32);
+    let mut tri = TriMat::with_capacity((n, n), (2 * dim + 1) * n);
+    let mut b = vec![0.0; n];
+    let mut u = vec![0.0; n];
+    for i in 0..n {
+        let mut idx = vec![0usize; dim];
+        let mut r = i;
+        for c in idx.iter_mut() {
+            *c = r % m;
+            r /= m;
+        }
+        let xs: Vec<f64> = idx.iter().map(|&c| (c + 1) as f64 * h).collect();
+        let q: Vec<f64> = xs.iter().map(|x| x * (1.0 - x)).collect();
+        u[i] = q.iter().product();
+        b[i] = (0..dim)
+            .map(|k| 2.0 * (0..dim).filter(|&j| j != k).map(|j| q[j]).product::<f64>())
+            .sum();
+        tri.add_triplet(i, i, 2.0 * dim as f64 / (h * h));
+        let mut stride = 1;
+        for k in 0..dim {
+            if idx[k] > 0 {
+                tri.add_triplet(i, i - stride, -1.0 / (h * h));
+            }
+            if idx[k] + 1 < m {
+                tri.add_triplet(i, i + stride, -1.0 / (h * h));
+            }
+            stride *= m;
+        }
+    }
+    (tri.to_csr(), b, u)
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn all_solvers_reproduce_the_manufactured_solution() {
+    for (dim, m) in [(2, 60), (3, 18)] {
+        let (a, b, u) = poisson(dim, m);
+        let mut direct = vec![0.0; b.len()];
+        let s = Cholesky::new().solve(&a, &b, &mut direct).unwrap();
+        // Direct solve: only round-off, κ ≈ 1e3 here, so 1e-12 of max|u| (= 4^-dim).
+        assert!(
+            max_diff(&direct, &u) < 1e-12,
+            "{dim}-D Cholesky error {}",
+            max_diff(&direct, &u)
+        );
+        assert!(s.residual < 1e-12, "{dim}-D residual {}", s.residual);
+        assert!(
+            s.factor_nnz > a.nnz() / 2,
+            "{dim}-D factor nnz {}",
+            s.factor_nnz
+        );
+        for pre in [Preconditioner::Jacobi, Preconditioner::Ic0] {
+            let tol = 1e-10;
+            let mut x = vec![0.0; b.len()];
+            let st = Pcg::new(pre, tol).solve(&a, &b, &mut x).unwrap();
+            // ‖x − x*‖ ≤ κ · tol · ‖x*‖ in the worst case; κ(A) ≈ 4 m²/π² ≈ 1.5e3 → 1e-6 relative bound,
+            // the observed error is far smaller.
+            let err = max_diff(&x, &direct);
+            assert!(
+                err < 1e-6 * 0.25f64.powi(dim as i32),
+                "{dim}-D {pre:?}: {err:e}"
+            );
+            assert!(
+                st.residual <= 1.01 * tol,
+                "{dim}-D {pre:?}: residual {}",
+                st.residual
+            );
+            assert!(st.iterations > 1);
+        }
+    }
+}
+
+#[test]
+fn ic0_needs_fewer_iterations_than_jacobi() {
+    // IC(0) roughly halves the iteration count on the 5-point Laplacian (Meijerink & van der Vorst 1977).
+    let (a, b, _) = poisson(2, 80);
+    let it = |p| {
+        let mut x = vec![0.0; b.len()];
+        Pcg::new(p, 1e-10).solve(&a, &b, &mut x).unwrap().iterations
+    };
+    let (j, ic) = (it(Preconditioner::Jacobi), it(Preconditioner::Ic0));
+    assert!((ic as f64) < 0.7 * j as f64, "IC0 {ic} vs Jacobi {j}");
+}
+
+#[test]
+fn warm_start_from_the_solution_takes_no_iterations() {
+    let (a, b, _) = poisson(2, 30);
+    let mut x = vec![0.0; b.len()];
+    Cholesky::new().solve(&a, &b, &mut x).unwrap();
+    let st = Pcg::new(Preconditioner::Jacobi, 1e-8)
+        .solve(&a, &b, &mut x)
+        .unwrap();
+    assert_eq!(st.iterations, 0);
+    let mut cold = Pcg::new(Preconditioner::Jacobi, 1e-8);
+    cold.warm_start = false;
+    assert!(cold.solve(&a, &b, &mut x).unwrap().iterations > 10);
+}
+
+#[test]
+fn symbolic_analysis_is_reused_only_for_the_same_pattern() {
+    let (a, b, _) = poisson(2, 20);
+    let mut chol = Cholesky::new();
+    let mut x = vec![0.0; b.len()];
+    assert!(!chol.solve(&a, &b, &mut x).unwrap().reused_symbolic);
+    let scaled = a.map(|v| 2.0 * v);
+    let st = chol.solve(&scaled, &b, &mut x).unwrap();
+    assert!(st.reused_symbolic);
+    let (a2, b2, _) = poisson(2, 21);
+    let mut x2 = vec![0.0; b2.len()];
+    assert!(!chol.solve(&a2, &b2, &mut x2).unwrap().reused_symbolic);
+    // After reuse the answer is still the solution of the scaled system.
+    let mut x3 = vec![0.0; b.len()];
+    chol.solve(&scaled, &b, &mut x3).unwrap();
+    let mut x4 = vec![0.0; b.len()];
+    Cholesky::new().solve(&scaled, &b, &mut x4).unwrap();
+    assert!(max_diff(&x3, &x4) < 1e-14);
+}
+
+fn solvers() -> Vec<Box<dyn LinearSolver>> {
+    vec![
+        Box::new(Cholesky::new()),
+        Box::new(Pcg::new(Preconditioner::Jacobi, 1e-8)),
+        Box::new(Pcg::new(Preconditioner::Ic0, 1e-8)),
+    ]
+}
+
+#[test]
+fn not_positive_definite_is_an_error() {
+    let (a, b, _) = poisson(2, 10);
+    let neg = a.map(|v| -v);
+    for mut s in solvers() {
+        let mut x = vec![0.0; b.len()];
+        let e = s.solve(&neg, &b, &mut x).unwrap_err();
+        assert!(
+            matches!(e, SolveError::NotPositiveDefinite { .. }),
+            "{}: {e}",
+            s.name()
+        );
+    }
+    // Indefinite but with a positive diagonal: [[1, 2], [2, 1]] has eigenvalues 3 and −1.
+    let mut t = TriMat::new((2, 2));
+    t.add_triplet(0, 0, 1.0);
+    t.add_triplet(0, 1, 2.0);
+    t.add_triplet(1, 0, 2.0);
+    t.add_triplet(1, 1, 1.0);
+    let ind: CsMat<f64> = t.to_csr();
+    for mut s in solvers() {
+        let mut x = vec![0.0; 2];
+        let e = s.solve(&ind, &[1.0, -1.0], &mut x).unwrap_err();
+        assert!(
+            matches!(e, SolveError::NotPositiveDefinite { .. }),
+            "{}: {e}",
+            s.name()
+        );
+    }
+}
+
+#[test]
+fn non_finite_input_is_an_error() {
+    let (a, b, _) = poisson(2, 10);
+    let mut bad_b = b.clone();
+    bad_b[7] = f64::NAN;
+    let bad_a = a.map(|v| if *v > 400.0 { f64::INFINITY } else { *v });
+    for mut s in solvers() {
+        let mut x = vec![0.0; b.len()];
+        let e = s.solve(&a, &bad_b, &mut x).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SolveError::NonFinite {
+                    what: "rhs",
+                    index: 7,
+                    ..
+                }
+            ),
+            "{}: {e}",
+            s.name()
+        );
+        let e = s.solve(&bad_a, &b, &mut x).unwrap_err();
+        assert!(
+            matches!(e, SolveError::NonFinite { what: "matrix", .. }),
+            "{}: {e}",
+            s.name()
+        );
+    }
+}
+
+#[test]
+fn iteration_cap_reports_the_residual_reached() {
+    let (a, b, _) = poisson(2, 50);
+    let mut pcg = Pcg::new(Preconditioner::Jacobi, 1e-12);
+    pcg.max_iterations = 5;
+    let mut x = vec![0.0; b.len()];
+    match pcg.solve(&a, &b, &mut x) {
+        Err(SolveError::NoConvergence {
+            iterations,
+            residual,
+            tolerance,
+        }) => {
+            assert_eq!(iterations, 5);
+            assert!(
+                residual > 1e-12 && residual.is_finite() && tolerance == 1e-12,
+                "{residual}"
+            );
+        }
+        other => panic!("expected NoConvergence, got {other:?}"),
+    }
+}
+
+#[test]
+fn size_mismatch_is_an_error() {
+    let (a, b, _) = poisson(2, 5);
+    for mut s in solvers() {
+        let mut x = vec![0.0; b.len() + 1];
+        assert!(matches!(s.solve(&a, &b, &mut x), Err(SolveError::Shape(_))));
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let (a, b, _) = poisson(2, 70);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut x = vec![0.0; b.len()];
+            Pcg::new(Preconditioner::Jacobi, 1e-10)
+                .solve(&a, &b, &mut x)
+                .unwrap();
+            x
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
