@@ -108,7 +108,7 @@ pub struct Scene {
     pub bodies: Vec<Body>,
     /// Fluid physics (pressure scheme); absent = no fluid dynamics.
     #[serde(default)]
-    pub fluid: Option<toml::Table>,
+    pub fluid: Option<crate::fluid::FluidSpec>,
     /// DEM physics; absent = no DEM.
     #[serde(default)]
     pub dem: Option<toml::Table>,
@@ -455,8 +455,8 @@ impl Scene {
             }
         }
         self.check_particle_budget()?;
-        if self.fluid.is_some() {
-            return Err(not_available("fluid", "the ISPH projection issue"));
+        if let Some(f) = &self.fluid {
+            f.validate()?;
         }
         if self.dem.is_some() {
             return Err(not_available("dem", "the DEM issue"));

@@ -2,9 +2,11 @@
 //! applies the stop rules and hands frames and diagnostics to observers (which write files and
 //! show progress; the physics writes nothing itself).
 
+use crate::fluid::Fluid;
 use crate::geometry;
 use crate::kernel::Kernel;
 use crate::neighbours::{Domain, NeighbourList};
+use crate::operators::Pairs;
 use crate::output::{Frame, OutputError};
 use crate::particles::Particles;
 use crate::scene::{Scene, SceneError};
@@ -36,6 +38,29 @@ pub enum SimError {
         t: f64,
         /// Step.
         step: u64,
+    },
+    /// The pressure solve failed.
+    #[error("pressure solve failed (step dt = {t_step:.3e} s): {source}")]
+    Solver {
+        /// The step being taken.
+        t_step: f64,
+        /// Solver error.
+        #[source]
+        source: isph_solvers::SolveError,
+    },
+    /// A fluid particle moved faster than the velocity bound.
+    #[error(
+        "particle {particle} at {position:?} reached speed {speed:.4e} m/s, beyond the bound {bound:.4e} m/s (fluid.velocity_bound)"
+    )]
+    VelocityBound {
+        /// Particle id.
+        particle: usize,
+        /// Its position.
+        position: Vec<f64>,
+        /// Its speed.
+        speed: f64,
+        /// The bound.
+        bound: f64,
     },
     /// A particle left the domain.
     #[error(
@@ -112,6 +137,13 @@ impl Observer for Discard {
     }
 }
 
+/// Adds the fields of `extra` (an object) to `record`.
+fn merge(record: &mut serde_json::Value, extra: serde_json::Value) {
+    if let (Some(r), serde_json::Value::Object(e)) = (record.as_object_mut(), extra) {
+        r.extend(e);
+    }
+}
+
 /// State and modules of one run in `D` dimensions.
 pub struct Simulation<const D: usize> {
     /// The validated scene.
@@ -128,6 +160,10 @@ pub struct Simulation<const D: usize> {
     pub t: f64,
     /// Steps taken.
     pub step: u64,
+    /// Fluid module, when the scene has a `[fluid]` table.
+    pub fluid: Option<Fluid<D>>,
+    /// Velocity scale of the scene [m/s] ([`timestep::reference_speed`]).
+    pub reference_speed: f64,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -136,6 +172,28 @@ impl<const D: usize> Simulation<D> {
         let particles = geometry::build::<D>(&scene)?;
         let domain = geometry::domain::<D>(&scene);
         let kernel = Kernel::<D>::new(scene.kernel, scene.h());
+        let speed = timestep::reference_speed(&scene, &particles);
+        if let (Some(dt), Some(_)) = (scene.time.dt, &scene.fluid)
+            && !scene.time.allow_unstable
+        {
+            for l in timestep::limits(&scene, speed) {
+                if dt > l.dt {
+                    return Err(SceneError::invalid(
+                        "time.dt",
+                        dt,
+                        format!(
+                            "exceeds the {} limit dt <= {:.4e} s ({}); set time.allow_unstable = true to run anyway",
+                            l.name, l.dt, l.formula
+                        ),
+                    )
+                    .into());
+                }
+            }
+        }
+        let fluid = scene
+            .fluid
+            .clone()
+            .map(|spec| Fluid::new(spec, &scene, &particles, &kernel, speed));
         Ok(Simulation {
             scene,
             particles,
@@ -144,6 +202,8 @@ impl<const D: usize> Simulation<D> {
             neighbours: NeighbourList::default(),
             t: 0.0,
             step: 0,
+            fluid,
+            reference_speed: speed,
         })
     }
 
@@ -155,7 +215,15 @@ impl<const D: usize> Simulation<D> {
     /// The step the next iteration will take: the scene's fixed dt, or the tightest stability
     /// limit, or (with no physics that moves anything) the output interval.
     fn next_dt(&self) -> f64 {
-        let limits = timestep::limits(&self.scene, 0.0);
+        // The CFL speed is never below the scene's reference speed (free fall over the fluid height,
+        // or the fastest initial particle): still water has u_max → 0, but a disturbance travels at
+        // that speed (the incompressible analogue of WCSPH's fixed sound speed).
+        let u_max = if self.fluid.is_some() {
+            Fluid::max_speed(&self.particles).max(self.reference_speed)
+        } else {
+            0.0
+        };
+        let limits = timestep::limits(&self.scene, u_max);
         let dt = match (self.scene.time.dt, timestep::tightest(&limits)) {
             (Some(dt), _) => dt,
             (None, Some(l)) if !self.scene.enabled_physics().is_empty() => l.dt,
@@ -171,18 +239,34 @@ impl<const D: usize> Simulation<D> {
         self.neighbours =
             NeighbourList::build(&self.particles.x, self.kernel.support(), &self.domain);
         let t_nb = t0.elapsed().as_secs_f64();
-        self.t += dt;
-        self.step += 1;
-        self.check_state()?;
-        Ok(serde_json::json!({
-            "step": self.step,
-            "t": self.t,
+        let mut record = serde_json::json!({
+            "step": self.step + 1,
+            "t": self.t + dt,
             "dt": dt,
             "particles": self.particles.len(),
             "neighbour_entries": self.neighbours.entries(),
             "wall_neighbours_s": t_nb,
-            "wall_step_s": t0.elapsed().as_secs_f64(),
-        }))
+        });
+        if let Some(fluid) = &mut self.fluid {
+            // The pairs hold the start-of-step positions, which the step itself moves.
+            let x0 = self.particles.x.clone();
+            let pairs = Pairs {
+                x: &x0,
+                nl: &self.neighbours,
+                kernel: &self.kernel,
+                domain: &self.domain,
+            };
+            let report = fluid.step(&mut self.particles, &pairs, dt)?;
+            merge(&mut record, report);
+        }
+        for x in &mut self.particles.x {
+            self.domain.wrap(x);
+        }
+        self.t += dt;
+        self.step += 1;
+        self.check_state()?;
+        record["wall_step_s"] = serde_json::json!(t0.elapsed().as_secs_f64());
+        Ok(record)
     }
 
     /// Stop rules on the state after a step: non-finite values and particles outside the domain.

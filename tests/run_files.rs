@@ -11,8 +11,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// The 2-D tank without physics (nothing moves): tests/scenes/static_tank.toml.
 fn tank_scene(overrides: &[&str]) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/static_tank.toml");
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     Scene::load(&path, &o).expect("tank scene")
 }
@@ -127,7 +128,7 @@ fn interrupted_run_leaves_a_readable_file() {
 fn sigint_to_the_binary_leaves_a_readable_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sigint.mcap");
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/static_tank.toml");
     // A long run with tiny steps, so that the signal arrives mid-run.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
         .args([

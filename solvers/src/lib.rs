@@ -11,6 +11,9 @@
 //! Every failure is a [`SolveError`] value: not positive definite, NaN/Inf in the input, no
 //! convergence within the cap (with the residual reached), mismatched sizes.
 
+// `!(x > 0.0)` is meant: it is true for NaN too. Index loops mirror the algorithms' notation.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 mod cholesky;
 mod ic0;
 mod pcg;

@@ -1,0 +1,132 @@
+//! SPH discrete operators shared by the fluid and thermal modules, all over one neighbour list.
+//!
+//! Conventions: r_ab = x_a − x_b (minimum image), ∇_a W_ab = r_ab W'(r)/r, V_b = m_b/ρ_b.
+
+use crate::kernel::Kernel;
+use crate::neighbours::{Domain, NeighbourList};
+use crate::particles::Vector;
+use nalgebra::SMatrix;
+use rayon::prelude::*;
+
+/// Everything an operator needs to visit the pairs of one step.
+#[derive(Clone, Copy)]
+pub struct Pairs<'a, const D: usize> {
+    /// Positions.
+    pub x: &'a [Vector<D>],
+    /// Neighbour list of these positions.
+    pub nl: &'a NeighbourList,
+    /// Kernel.
+    pub kernel: &'a Kernel<D>,
+    /// Box (for minimum-image displacements).
+    pub domain: &'a Domain<D>,
+}
+
+impl<const D: usize> Pairs<'_, D> {
+    /// Calls `f(b, r_ab, r)` for every neighbour b of a.
+    #[inline]
+    pub fn for_each(&self, a: usize, mut f: impl FnMut(usize, Vector<D>, f64)) {
+        for &b in self.nl.of(a) {
+            let b = b as usize;
+            let r_ab = self.domain.displacement(&self.x[a], &self.x[b]);
+            f(b, r_ab, r_ab.norm());
+        }
+    }
+
+    /// Σ_b m_b W_ab including a itself (Monaghan 1992, eq. 2.7), for every particle.
+    pub fn density_sum(&self, mass: &[f64]) -> Vec<f64> {
+        (0..self.x.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                let mut s = mass[a] * self.kernel.w(0.0);
+                self.for_each(a, |b, _, r| s += mass[b] * self.kernel.w(r));
+                s
+            })
+            .collect()
+    }
+
+    /// ∇·r_a = −Σ_b V_b r_ab·∇_a W_ab, equal to D inside the fluid and smaller near a free surface
+    /// (Lee et al. 2008, eq. 27), for every particle.
+    pub fn position_divergence(&self, volume: &[f64]) -> Vec<f64> {
+        (0..self.x.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                let mut s = 0.0;
+                self.for_each(a, |b, _, r| s -= volume[b] * r * self.kernel.dw_dr(r));
+                s
+            })
+            .collect()
+    }
+}
+
+/// Kernel sum Σ_b W(|x_b|) dx^D over an ideal square/cubic lattice of spacing `dx` around a site
+/// (including the site itself): the value of Σ_b V_b W_ab for an interior particle of the initial
+/// lattice. Summation densities are divided by it so that the initial lattice has ρ = ρ0 exactly.
+pub fn lattice_kernel_sum<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
+    lattice_sum::<D>(kernel, dx, |k, r| k.w(r)) * dx.powi(D as i32)
+}
+
+/// −Σ_b V_b r W'(r) over the ideal lattice: the interior value of [`Pairs::position_divergence`].
+pub fn lattice_position_divergence<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
+    -lattice_sum::<D>(kernel, dx, |k, r| r * k.dw_dr(r)) * dx.powi(D as i32)
+}
+
+fn lattice_sum<const D: usize>(
+    kernel: &Kernel<D>,
+    dx: f64,
+    f: impl Fn(&Kernel<D>, f64) -> f64,
+) -> f64 {
+    let n = (kernel.support() / dx).ceil() as i64 + 1;
+    let side = (2 * n + 1) as usize;
+    let mut s = 0.0;
+    for m in 0..side.pow(D as u32) {
+        let mut r = m;
+        let mut d2 = 0.0;
+        for _ in 0..D {
+            let i = (r % side) as i64 - n;
+            r /= side;
+            d2 += (i as f64 * dx).powi(2);
+        }
+        s += f(kernel, d2.sqrt());
+    }
+    s
+}
+
+/// Σ_b V_b r² (−F_ab) / D over the ideal lattice, with F_ab the Brookshaw factor
+/// r W'/(r² + η²): the factor by which the Brookshaw Laplacian of |x|² misses its exact value 2D.
+pub fn lattice_laplacian_moment<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
+    -lattice_sum::<D>(kernel, dx, |k, r| r * r * k.laplacian_factor(r)) * dx.powi(D as i32)
+        / D as f64
+}
+
+/// Kernel-gradient correction (Bonet & Lok 1999, eq. 46): per particle the matrix C_a = L_a⁻ᵀ with
+/// L_a = Σ_b V_b (x_b − x_a) ⊗ ∇_a W_ab over the neighbours for which `include(b)` holds. The
+/// corrected gradient ∇̃_a W_ab = C_a ∇_a W_ab makes Σ_b V_b (φ_b − φ_a) ∇̃_a W_ab exact for linear φ,
+/// also where the support is cut by a free surface. Where L_a is close to singular (fewer than a
+/// handful of neighbours, or all on one side) C_a falls back to I / `fallback`.
+pub fn gradient_correction<const D: usize>(
+    pairs: &Pairs<D>,
+    volume: &[f64],
+    include: impl Fn(usize) -> bool + Sync,
+    fallback: f64,
+) -> Vec<SMatrix<f64, D, D>> {
+    (0..pairs.x.len())
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|a| {
+            let mut l = SMatrix::<f64, D, D>::zeros();
+            pairs.for_each(a, |b, r_ab, r| {
+                if include(b) {
+                    l += (-r_ab) * pairs.kernel.grad(&r_ab, r).transpose() * volume[b];
+                }
+            });
+            // Accept the inverse when no entry exceeds 4× the lattice value 1/fallback; a larger one
+            // means L is near singular and the inverse would amplify noise.
+            match l.transpose().try_inverse() {
+                Some(inv) if inv.amax() < 4.0 / fallback => inv,
+                _ => SMatrix::<f64, D, D>::identity() / fallback,
+            }
+        })
+        .collect()
+}
