@@ -121,10 +121,11 @@ pub fn gradient_correction<const D: usize>(
                     l += (-r_ab) * pairs.kernel.grad(&r_ab, r).transpose() * volume[b];
                 }
             });
-            // Accept the inverse when no entry exceeds 4× the lattice value 1/fallback; a larger one
+            // Accept the inverse when no entry exceeds 2.5× the lattice value 1/fallback (a half
+            // support, as at a flat free surface, needs about 2×); a larger one
             // means L is near singular and the inverse would amplify noise.
             match l.transpose().try_inverse() {
-                Some(inv) if inv.amax() < 4.0 / fallback => inv,
+                Some(inv) if inv.amax() < 2.5 / fallback => inv,
                 _ => SMatrix::<f64, D, D>::identity() / fallback,
             }
         })

@@ -89,7 +89,7 @@ pub enum SolveError {
 }
 
 /// A solver of A x = b for symmetric positive-definite A.
-pub trait LinearSolver: Send {
+pub trait LinearSolver: Send + Sync {
     /// Solves A x = b. `x` holds the initial guess on entry where the solver uses one.
     fn solve(&mut self, a: &CsMat<f64>, b: &[f64], x: &mut [f64])
     -> Result<SolveStats, SolveError>;

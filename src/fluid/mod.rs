@@ -282,6 +282,34 @@ impl<const D: usize> Fluid<D> {
         }
     }
 
+    /// Wall contact: a fluid particle closer than 0.75 Δx to wall particles (at rest the nearest is Δx
+    /// away) loses the part of its velocity that moves it further in, along n̂ = the mean direction
+    /// away from those wall particles. This is the no-penetration condition applied kinematically;
+    /// it matters for the free-surface particles of a thin front, which carry no pressure to hold
+    /// them off a wall, and it adds no energy (unlike a repulsive force).
+    fn wall_contact(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        a: usize,
+        v: Vector<D>,
+    ) -> Vector<D> {
+        let r0 = 0.75 * self.dx;
+        let mut n = Vector::<D>::zeros();
+        pairs.for_each(a, |b, r_ab, r| {
+            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
+                n += r_ab / r * (r0 - r);
+            }
+        });
+        let len = n.norm();
+        if len == 0.0 {
+            return v;
+        }
+        let n = n / len;
+        let vn = v.dot(&n);
+        if vn < 0.0 { v - n * vn } else { v }
+    }
+
     /// Name of the scheme and solver, e.g. `ppe:cholesky`.
     pub fn label(&self) -> String {
         format!("ppe:{}", self.solver.name())
@@ -479,7 +507,7 @@ impl<const D: usize> Fluid<D> {
         let mut v_new = u_star;
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
-                v_new[a] += accel[a] * dt;
+                v_new[a] = self.wall_contact(parts, pairs, a, v_new[a] + accel[a] * dt);
             } else {
                 v_new[a] = parts.v[a];
             }

@@ -140,12 +140,18 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             entries.push((ia, diag));
             entries.sort_unstable_by_key(|e| e.0);
             let rhs = if parts.kind[a] == Kind::Fluid {
-                // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Only compression
-                // counts in the density term: near a free surface the summation density is low because
-                // the kernel support is cut, not because the fluid expanded, and counting that deficit
-                // would pull the surface in (the clamp of PCISPH and IISPH).
+                // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Next to a free
+                // surface only compression counts: there the summation density is low because the
+                // kernel support is cut, not because the fluid expanded, and counting that deficit would
+                // pull the surface in (the clamp of PCISPH and IISPH).
                 let rho0 = inp.rho0[a];
-                let compression = (rho0 - parts.rho[a]).min(0.0);
+                let deficit = rho0 - parts.rho[a];
+                let near_surface = inp.pairs.nl.of(a).iter().any(|&b| inp.surface[b as usize]);
+                let compression = if near_surface {
+                    deficit.min(0.0)
+                } else {
+                    deficit
+                };
                 -inp.volume[a]
                     * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * compression / (inp.dt * inp.dt))
             } else {
