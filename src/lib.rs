@@ -18,4 +18,5 @@ pub mod particles;
 pub mod run;
 pub mod scene;
 pub mod sim;
+pub mod study;
 pub mod timestep;

@@ -66,6 +66,24 @@ enum Cmd {
         #[arg(long)]
         vtk: PathBuf,
     },
+    /// Validation cases against reference data.
+    Validate {
+        /// Which case.
+        #[arg(value_parser = ["dam-break"])]
+        case: String,
+        /// Scene file (default: cases/dam_break_2d.toml).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Particle spacings to run, comma separated (default: the scene's dx and dx/2).
+        #[arg(long, value_delimiter = ',')]
+        dx: Vec<f64>,
+        /// Override a scene key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory for the CSV and PNG files.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Benchmarks (release build), each with its baseline from the same run.
     Bench {
         /// What to measure.
@@ -100,6 +118,13 @@ fn dispatch(cli: Cli) -> Result<()> {
         Cmd::Check { scene, set } => check(&scene, &set),
         Cmd::Info { file, scene } => info(&file, scene),
         Cmd::Export { file, vtk } => export(&file, &vtk),
+        Cmd::Validate {
+            case,
+            scene,
+            dx,
+            set,
+            out,
+        } => validate(&case, scene, &dx, &set, &out),
         Cmd::Bench { what, max_exp } => bench(&what, max_exp),
     }
 }
@@ -330,6 +355,110 @@ fn export(file: &Path, dir: &Path) -> Result<()> {
     }
     let (pvd, n) = series.finish()?;
     println!("wrote {n} .vtu frames and {}", pvd.display());
+    Ok(())
+}
+
+/// A project file: relative to the current directory if it exists there, else to the source tree
+/// this binary was built from.
+fn project_path(rel: &str) -> PathBuf {
+    let here = PathBuf::from(rel);
+    if here.exists() {
+        here
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+    }
+}
+
+fn validate(
+    case: &str,
+    scene: Option<PathBuf>,
+    dxs: &[f64],
+    set: &[String],
+    out: &Path,
+) -> Result<()> {
+    use isph::output::plot::{Scale, Series, Style, line_plot};
+    use isph::study::validate;
+    anyhow::ensure!(case == "dam-break", "unknown validation case {case}");
+    let scene_path = scene.unwrap_or_else(|| project_path("cases/dam_break_2d.toml"));
+    let base = load(&scene_path, set)?;
+    let refs = validate::martin_moyce_references(&project_path("validation"))
+        .map_err(anyhow::Error::msg)?;
+    let dxs: Vec<f64> = if dxs.is_empty() {
+        vec![base.dx, base.dx / 2.0]
+    } else {
+        dxs.to_vec()
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let stop = AtomicBool::new(false);
+    let mut series: Vec<Series> = refs
+        .iter()
+        .map(|r| Series {
+            name: format!("Martin & Moyce 1952 ({})", r.name),
+            points: r.points.iter().copied().filter(|p| p.0 <= 3.5).collect(),
+            style: Style::Points,
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for (k, &dx) in dxs.iter().enumerate() {
+        let mut scene = base.clone();
+        scene.dx = dx;
+        scene.validate()?;
+        eprintln!("dam break at dx = {dx:.4e} m ...");
+        let run = validate::dam_break(scene, &refs, 3.2, &stop)?;
+        let mut csv = String::from("T,Z\n");
+        for (t, z) in run.front.iter().filter(|p| p.0 <= 3.0 + 1e-9) {
+            csv.push_str(&format!("{t:.6},{z:.6}\n"));
+        }
+        let name = if k == 0 {
+            "front.csv".to_string()
+        } else {
+            format!("front_dx{dx:.4e}.csv")
+        };
+        std::fs::write(out.join(&name), &csv)?;
+        series.push(Series {
+            name: format!(
+                "isph dx = {:.3} mm ({} particles)",
+                dx * 1e3,
+                run.fluid_particles
+            ),
+            points: run.front.clone(),
+            style: Style::Line,
+        });
+        rows.push((name, run));
+    }
+    let png = out.join("front.png");
+    line_plot(
+        &png,
+        "Dam break front, n² = 2",
+        "T = t (2g/a)^1/2",
+        "Z = x_front / a",
+        &series,
+        Scale::Linear,
+    )
+    .map_err(anyhow::Error::msg)?;
+    println!(
+        "| dx [m] | fluid particles | steps | wall [s] | RMS ΔZ (T ≤ 3) vs {} | vs {} | file |",
+        refs[0].name, refs[1].name
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (name, r) in &rows {
+        println!(
+            "| {:.4e} | {} | {} | {:.1} | {:.3} ({} pts) | {:.3} ({} pts) | {name}{} |",
+            r.dx,
+            r.fluid_particles,
+            r.steps,
+            r.wall_s,
+            r.rms[0].1,
+            r.rms[0].2,
+            r.rms[1].1,
+            r.rms[1].2,
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" — stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    println!("plot: {}", png.display());
     Ok(())
 }
 

@@ -214,7 +214,7 @@ impl<const D: usize> Simulation<D> {
 
     /// The step the next iteration will take: the scene's fixed dt, or the tightest stability
     /// limit, or (with no physics that moves anything) the output interval.
-    fn next_dt(&self) -> f64 {
+    pub fn next_dt(&self) -> f64 {
         // The CFL speed is never below the scene's reference speed (free fall over the fluid height,
         // or the fastest initial particle): still water has u_max → 0, but a disturbance travels at
         // that speed (the incompressible analogue of WCSPH's fixed sound speed).
@@ -231,6 +231,12 @@ impl<const D: usize> Simulation<D> {
         };
         dt.min(self.scene.time.t_end - self.t)
             .max(f64::MIN_POSITIVE)
+    }
+
+    /// Takes one step of the length [`Simulation::next_dt`] chooses.
+    pub fn step_once(&mut self) -> Result<serde_json::Value, SimError> {
+        let dt = self.next_dt();
+        self.advance(dt)
     }
 
     /// One time step: neighbour search once, then every enabled module in order.

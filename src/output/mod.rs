@@ -2,6 +2,7 @@
 
 pub mod frame;
 pub mod mcap;
+pub mod plot;
 pub mod vtk;
 
 pub use frame::{FieldData, Frame};

@@ -1,0 +1,145 @@
+//! PNG line plots for validation and studies (plotters, bitmap backend).
+
+use plotters::prelude::*;
+use std::path::Path;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// Connected line.
+    Line,
+    /// Markers only (reference data).
+    Points,
+}
+
+/// One named series of (x, y) points.
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Drawing style.
+    pub style: Style,
+}
+
+/// Axis scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// Linear axes.
+    Linear,
+    /// Logarithmic x and y.
+    LogLog,
+}
+
+/// Writes a plot of `series` to `path` (PNG, 900 × 600).
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    scale: Scale,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !(x1 > x0) || !(y1 >= y0) {
+        return Err(format!("plot {}: nothing to draw", path.display()));
+    }
+    if y1 == y0 {
+        y1 = y0 + 1.0;
+    }
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    use plotters::style::full_palette::{CYAN_800, GREEN_800, ORANGE_800};
+    let palette = [BLUE, RED, GREEN_800, MAGENTA, CYAN_800, BLACK, ORANGE_800];
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .draw()
+                .map_err(|e| err(&e))?;
+            for (i, s) in series.iter().enumerate() {
+                let color = palette[i % palette.len()];
+                let data: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect();
+                match s.style {
+                    Style::Line => chart
+                        .draw_series(LineSeries::new(data, color.stroke_width(2)))
+                        .map_err(|e| err(&e))?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        }),
+                    Style::Points => chart
+                        .draw_series(data.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                        .map_err(|e| err(&e))?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled())),
+                };
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(|e| err(&e))?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60);
+    match scale {
+        Scale::Linear => {
+            let pad = 0.05 * (y1 - y0);
+            draw!(
+                builder
+                    .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                    .map_err(|e| err(&e))?
+            )
+        }
+        Scale::LogLog => {
+            if !(x0 > 0.0 && y0 > 0.0) {
+                return Err(format!(
+                    "plot {}: log axes need positive values",
+                    path.display()
+                ));
+            }
+            draw!(
+                builder
+                    .build_cartesian_2d(
+                        (x0 * 0.8..x1 * 1.25).log_scale(),
+                        (y0 * 0.8..y1 * 1.25).log_scale()
+                    )
+                    .map_err(|e| err(&e))?
+            )
+        }
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

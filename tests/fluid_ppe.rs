@@ -1,0 +1,251 @@
+//! The ISPH projection on its validation cases and at the extremes. Each test states its tolerance.
+
+use isph::particles::Kind;
+use isph::scene::Scene;
+use isph::sim::{Discard, Simulation, Status};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn scene(file: &str, overrides: &[&str]) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scene::load(&path, &o).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// Mean pressure of the fluid particles in the lowest row, its height, and the largest fluid speed.
+fn bottom_row<const D: usize>(sim: &Simulation<D>) -> (f64, f64, f64) {
+    let p = &sim.particles;
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    let y_min = fluid
+        .iter()
+        .map(|&i| p.x[i][D - 1])
+        .fold(f64::INFINITY, f64::min);
+    let row: Vec<usize> = fluid
+        .iter()
+        .copied()
+        .filter(|&i| p.x[i][D - 1] < y_min + 0.5 * sim.scene.dx)
+        .collect();
+    let mean_p = row.iter().map(|&i| p.p[i]).sum::<f64>() / row.len() as f64;
+    let mean_y = row.iter().map(|&i| p.x[i][D - 1]).sum::<f64>() / row.len() as f64;
+    let v_max = fluid.iter().map(|&i| p.v[i].norm()).fold(0.0, f64::max);
+    (mean_p, mean_y, v_max)
+}
+
+/// Every fluid particle inside the container's inner box (no particle through a wall).
+fn inside<const D: usize>(sim: &Simulation<D>, lo: &[f64], hi: &[f64]) -> bool {
+    let p = &sim.particles;
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .all(|i| (0..D).all(|k| p.x[i][k] >= lo[k] && p.x[i][k] <= hi[k]))
+}
+
+fn check_hydrostatic<const D: usize>(sim: &mut Simulation<D>, depth: f64, inner_hi: &[f64]) {
+    let flag = AtomicBool::new(false);
+    let out = sim.run(&mut Discard, &flag).expect("run");
+    assert_eq!(out.status, Status::Completed, "{:?}", out.status);
+    let g = 9.81;
+    let (p_row, y_row, v_max) = bottom_row(sim);
+    // Pressure at the floor (y = 0), extrapolated from the bottom row with the hydrostatic slope.
+    let p_floor = p_row + 1000.0 * g * y_row;
+    let rho_g_h = 1000.0 * g * depth;
+    let offset = 1000.0 * g * sim.scene.dx / 2.0;
+    println!(
+        "{D}-D tank: p_floor = {p_floor:.1} Pa, ρgH = {rho_g_h:.1} Pa ({:+.2} %), surface offset ρg dx/2 = {offset:.1} Pa; v_max = {v_max:.2e} m/s",
+        100.0 * (p_floor / rho_g_h - 1.0)
+    );
+    // The free-surface particles hold p = 0 at their centres, dx/2 below the nominal surface, so the
+    // expected floor pressure is ρg(H − dx/2) (1.25 % below ρgH in 2-D, 2.5 % in 3-D at these dx).
+    // Bound: within 1 % of ρgH once that offset is named — half the 2 %.
+    assert!(
+        (p_floor + offset - rho_g_h).abs() / rho_g_h < 0.01,
+        "floor pressure {p_floor} vs ρg(H − dx/2) = {}",
+        rho_g_h - offset
+    );
+    // Still water: every speed below 1e-3 √(gH).
+    assert!(v_max < 1e-3 * (g * depth).sqrt(), "v_max {v_max}");
+    assert!(
+        inside(sim, &vec![0.0; D], inner_hi),
+        "a particle went through a wall"
+    );
+}
+
+#[test]
+fn tank_2d_holds_hydrostatic_pressure_and_stays_still() {
+    // Half a second: gravity waves cross the 0.5 m tank (√(gH) ≈ 2 m/s) several times.
+    let mut sim = Simulation::<2>::new(scene("cases/tank_2d.toml", &["time.t_end=0.5"])).unwrap();
+    check_hydrostatic(&mut sim, 0.4, &[0.5, 0.5]);
+}
+
+#[test]
+fn tank_3d_reduced_holds_hydrostatic_pressure_and_stays_still() {
+    // Reduced to 0.15 s (about 115 steps) at the case resolution, dx = 1 cm (8000 fluid particles).
+    let mut sim = Simulation::<3>::new(scene("cases/tank_3d.toml", &["time.t_end=0.15"])).unwrap();
+    check_hydrostatic(&mut sim, 0.2, &[0.2, 0.2, 0.25]);
+}
+
+#[test]
+fn closed_box_without_free_surface_is_solved_not_refused() {
+    // A closed container full of water: the PPE is singular (pure Neumann); one pressure is pinned.
+    let mut sim = Simulation::<2>::new(scene(
+        "cases/tank_2d.toml",
+        &[
+            "bodies.0.shape.max=[0.2,0.2]",
+            "bodies.1.shape.max=[0.2,0.2]",
+            "bodies.1.shape.open_top=false",
+            "time.t_end=0.05",
+        ],
+    ))
+    .unwrap();
+    let record = sim.step_once().expect("step");
+    assert_eq!(record["pinned"], 1);
+    assert_eq!(record["free_surface_particles"], 0);
+    let flag = AtomicBool::new(false);
+    let out = sim.run(&mut Discard, &flag).unwrap();
+    assert_eq!(out.status, Status::Completed);
+    // Nothing drives a flow: speeds stay at round-off level after 0.05 s.
+    let (_, _, v_max) = bottom_row(&sim);
+    assert!(v_max < 1e-6, "closed box moved: {v_max}");
+}
+
+#[test]
+fn dam_break_front_follows_martin_and_moyce() {
+    use isph::study::validate;
+    let refs = validate::martin_moyce_references(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation"),
+    )
+    .unwrap();
+    let run = validate::dam_break(
+        scene("cases/dam_break_2d.toml", &[]),
+        &refs,
+        3.2,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert!(run.stopped.is_none(), "{:?}", run.stopped);
+    println!("dam break dx = {}: RMS {:?}", run.dx, run.rms);
+    // Measured at this resolution: 0.175 (Ocellaris table, 13 points) and 0.206 (PySPH digitisation,
+    // 4 points). The bound 0.25 sits above both and below the 0.33 of the weakest peer scheme; a
+    // front that stalls or races (wrong gravity, leaking floor) is off by more than 1.
+    for (name, rms, n) in &run.rms {
+        assert!(*n >= 4 && *rms < 0.25, "{name}: rms {rms} over {n} points");
+    }
+    // The front at T = 3 lies between Z = 3.3 and 4.3 (experiment: 3.8 ± 0.2).
+    let z3 = isph::study::reference::interpolate(&run.front, 3.0).unwrap();
+    assert!((3.3..4.3).contains(&z3), "Z(3) = {z3}");
+}
+
+#[test]
+fn fixed_dt_beyond_a_limit_is_refused_unless_allowed() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let s = Scene::load(&path, &["time.dt=2e-3".into()]).unwrap();
+    let e = Simulation::<2>::new(s)
+        .err()
+        .expect("dt beyond the CFL limit must be refused")
+        .to_string();
+    assert!(
+        e.contains("time.dt") && e.contains("cfl limit") && e.contains("allow_unstable"),
+        "{e}"
+    );
+}
+
+#[test]
+fn twice_the_cfl_limit_runs_bounded_or_stops_by_a_rule() {
+    // dt = 2 × the CFL limit at the reference speed (9.28e-4 s), allowed explicitly: the run either
+    // completes with finite state or stops with a named rule — never a panic or a silent NaN.
+    for file in ["cases/tank_2d.toml", "cases/dam_break_2d.toml"] {
+        let dt = if file.contains("tank") {
+            "time.dt=1.86e-3"
+        } else {
+            "time.dt=9.9e-4"
+        };
+        let s = scene(file, &[dt, "time.allow_unstable=true", "time.t_end=0.1"]);
+        let mut sim = Simulation::<2>::new(s).unwrap();
+        let out = sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+        match &out.status {
+            Status::Completed => {
+                assert!(
+                    sim.particles
+                        .x
+                        .iter()
+                        .all(|x| x.iter().all(|c| c.is_finite()))
+                );
+                assert!(sim.particles.p.iter().all(|p| p.is_finite()));
+            }
+            Status::Failed(m) => assert!(
+                m.contains("left the domain")
+                    || m.contains("non-finite")
+                    || m.contains("speed")
+                    || m.contains("solve"),
+                "{file}: unexpected stop message {m}"
+            ),
+            Status::Interrupted => panic!("not interrupted"),
+        }
+        println!(
+            "{file} at 2× CFL: {:?} after {} steps",
+            out.status, out.steps
+        );
+    }
+}
+
+#[test]
+fn viscosity_from_1e_minus_6_to_1e2_runs_bounded() {
+    // Dynamic viscosity over eight decades. The viscous limit 0.125 h²/ν sets dt at the top end
+    // (1.7e-4 s for μ = 100 Pa·s), so 40 steps each; the run must complete with speeds bounded by
+    // free fall over the elapsed time (g t) — viscosity only ever slows the water down.
+    for mu in ["1e-6", "1e-3", "1", "100"] {
+        let key = format!("materials.0.viscosity={mu}");
+        let s = scene("cases/tank_2d.toml", &[&key, "time.max_steps=40"]);
+        let mut sim = Simulation::<2>::new(s).unwrap();
+        let out = sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+        assert_eq!(out.status, Status::Completed, "μ = {mu}: {:?}", out.status);
+        let (_, _, v_max) = bottom_row(&sim);
+        assert!(
+            v_max.is_finite() && v_max < 9.81 * sim.t,
+            "μ = {mu}: v_max {v_max} after {} s",
+            sim.t
+        );
+    }
+}
+
+#[test]
+fn solver_failure_stops_the_run_with_the_residual_and_keeps_the_file_valid() {
+    // PCG capped at 2 iterations cannot reach 1e-12: the run must stop with the solver's message and
+    // the MCAP file must end with a readable last good frame.
+    let s = scene(
+        "cases/tank_2d.toml",
+        &[
+            "fluid.solver=pcg-jacobi",
+            "fluid.tolerance=1e-12",
+            "fluid.max_iterations=2",
+        ],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fail.mcap");
+    let out = isph::run::run_to_file(s, &path, &mut Discard, &AtomicBool::new(false)).unwrap();
+    match &out.status {
+        Status::Failed(m) => assert!(
+            m.contains("pressure solve failed") && m.contains("relative residual"),
+            "{m}"
+        ),
+        other => panic!("expected a solver failure, got {other:?}"),
+    }
+    let summary = isph::output::RunFile::open(&path)
+        .unwrap()
+        .summary()
+        .unwrap();
+    assert_eq!(summary.metadata["isph.end"]["status"], "failed");
+    assert!(summary.frames >= 1);
+}
+
+#[test]
+fn particles_on_a_wall_are_an_input_error() {
+    // The water box shifted by half a spacing into the container's wall: its first column lands on
+    // top of wall particles.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let s = Scene::load(&path, &["bodies.0.shape.min=[-0.01,0.0]".into()]).unwrap();
+    let e = isph::run::check(&s)
+        .err()
+        .expect("must be refused")
+        .to_string();
+    assert!(e.contains("overlap"), "{e}");
+}
