@@ -118,3 +118,110 @@ pub fn neighbours<const D: usize>(sizes: &[usize], brute_max: usize) -> Vec<Neig
     }
     rows
 }
+
+/// One row of the PPE benchmark: the cost of one pressure step on a still-water tank.
+#[derive(Debug, Clone)]
+pub struct PpeRow {
+    /// Dimension.
+    pub dim: usize,
+    /// Solver label.
+    pub solver: String,
+    /// PPE unknowns.
+    pub unknowns: usize,
+    /// Stored nonzeros of the matrix.
+    pub nnz: usize,
+    /// Neighbour search [s].
+    pub neighbours_s: f64,
+    /// Assembly [s].
+    pub assembly_s: f64,
+    /// Solve (set-up, factorisation and solve or iterations) [s].
+    pub solve_s: f64,
+    /// Of which symbolic analysis or preconditioner set-up [s].
+    pub setup_s: f64,
+    /// Iterations (1 for Cholesky).
+    pub iterations: u64,
+    /// Relative residual reached.
+    pub residual: f64,
+}
+
+/// A still-water tank whose fluid column holds about `n` particles (square/cube column, dx = 1 cm).
+pub fn tank_scene(
+    dim: usize,
+    n: usize,
+    solver: &str,
+) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+    let dx = 0.01;
+    let side = ((n as f64).powf(1.0 / dim as f64).round() * dx).max(4.0 * dx);
+    let v = |x: f64, z: f64| -> String {
+        if dim == 2 {
+            format!("[{x}, {z}]")
+        } else {
+            format!("[{x}, {x}, {z}]")
+        }
+    };
+    let g = if dim == 2 {
+        "[0.0, -9.81]"
+    } else {
+        "[0.0, 0.0, -9.81]"
+    };
+    let text = format!(
+        r#"name = "bench_tank"
+dim = {dim}
+dx = {dx}
+gravity = {g}
+[domain]
+min = {dmin}
+max = {dmax}
+[time]
+t_end = 1.0
+output_interval = 1.0
+[[materials]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+[[bodies]]
+name = "water"
+kind = "fluid"
+material = "water"
+shape = {{ type = "box", min = {zero}, max = {top} }}
+[[bodies]]
+name = "tank"
+kind = "wall"
+material = "water"
+shape = {{ type = "container", min = {zero}, max = {wall}, layers = 3 }}
+[fluid]
+solver = "{solver}"
+tolerance = 1e-8
+"#,
+        dmin = v(-0.05, -0.05),
+        dmax = v(side + 0.05, side + 0.1),
+        zero = v(0.0, 0.0),
+        top = v(side, side),
+        wall = v(side, side + 0.05),
+    );
+    let scene = crate::scene::Scene::parse(&text, "bench tank", &[])?;
+    scene.validate()?;
+    Ok(scene)
+}
+
+/// Times the second step of a still-water tank of about `n` fluid particles (the first fills the
+/// warm start and the symbolic cache, as in a running simulation).
+pub fn ppe_step<const D: usize>(n: usize, solver: &str) -> Result<PpeRow, crate::sim::SimError> {
+    let scene = tank_scene(D, n, solver)?;
+    let mut sim = crate::sim::Simulation::<D>::new(scene)?;
+    sim.step_once()?;
+    let r = sim.step_once()?;
+    let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    Ok(PpeRow {
+        dim: D,
+        solver: solver.to_string(),
+        unknowns: r["unknowns"].as_u64().unwrap_or(0) as usize,
+        nnz: r["nnz"].as_u64().unwrap_or(0) as usize,
+        neighbours_s: f("wall_neighbours_s"),
+        assembly_s: f("wall_assembly_s"),
+        solve_s: f("wall_solve_s"),
+        setup_s: f("wall_solve_setup_s"),
+        iterations: r["iterations"].as_u64().unwrap_or(0),
+        residual: f("residual"),
+    })
+}

@@ -87,7 +87,7 @@ enum Cmd {
     /// Benchmarks (release build), each with its baseline from the same run.
     Bench {
         /// What to measure.
-        #[arg(value_parser = ["neighbours"])]
+        #[arg(value_parser = ["neighbours", "ppe", "dam-break"])]
         what: String,
         /// Largest size as a power of ten (default 6).
         #[arg(long, default_value_t = 6)]
@@ -465,6 +465,86 @@ fn validate(
 fn bench(what: &str, max_exp: u32) -> Result<()> {
     if cfg!(debug_assertions) {
         eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
+    }
+    if what == "ppe" {
+        println!(
+            "PPE step on a still-water tank (second step: warm start and symbolic cache filled), {} threads",
+            rayon::current_num_threads()
+        );
+        println!(
+            "| dim | solver | unknowns | nnz | neighbours ms | assembly ms | solve ms (of which set-up) | iterations | residual |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|");
+        let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 4), (3, 5)]
+            .into_iter()
+            .filter(|(_, e)| *e <= max_exp)
+            .map(|(d, e)| (d, 10usize.pow(e)))
+            .collect();
+        for (dim, n) in cases {
+            for solver in ["cholesky", "pcg-jacobi", "pcg-ic0"] {
+                let row = if dim == 2 {
+                    isph::bench::ppe_step::<2>(n, solver)
+                } else {
+                    isph::bench::ppe_step::<3>(n, solver)
+                };
+                match row {
+                    Ok(r) => println!(
+                        "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} ({:.1}) | {} | {:.1e} |",
+                        r.dim,
+                        r.solver,
+                        r.unknowns,
+                        r.nnz,
+                        r.neighbours_s * 1e3,
+                        r.assembly_s * 1e3,
+                        r.solve_s * 1e3,
+                        r.setup_s * 1e3,
+                        r.iterations,
+                        r.residual
+                    ),
+                    Err(e) => {
+                        println!("| {dim} | {solver} | ~{n} | — | — | — | failed: {e} | — | — |")
+                    }
+                }
+            }
+        }
+        return Ok(());
+    }
+    if what == "dam-break" {
+        let path = project_path("cases/dam_break_2d_bench.toml");
+        println!(
+            "whole run of {} with each solver, {} threads",
+            path.display(),
+            rayon::current_num_threads()
+        );
+        println!("| solver | steps | wall s | neighbours s | assembly s | solve s | rest s |");
+        println!("|---|---|---|---|---|---|---|");
+        for solver in ["cholesky", "pcg-jacobi", "pcg-ic0"] {
+            let scene = load(&path, &[format!("fluid.solver={solver}")])?;
+            let mut sim = isph::sim::Simulation::<2>::new(scene)?;
+            let t0 = Instant::now();
+            let mut sums = [0.0f64; 4];
+            while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
+                let r = sim.step_once()?;
+                for (s, k) in sums.iter_mut().zip([
+                    "wall_neighbours_s",
+                    "wall_assembly_s",
+                    "wall_solve_s",
+                    "wall_rest_s",
+                ]) {
+                    *s += r[k].as_f64().unwrap_or(0.0);
+                }
+            }
+            println!(
+                "| {solver} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                sim.step,
+                t0.elapsed().as_secs_f64(),
+                sums[0],
+                sums[1],
+                sums[2],
+                sums[3]
+            );
+        }
+        return Ok(());
     }
     if what == "neighbours" {
         let sizes: Vec<usize> = (4..=max_exp.max(4)).map(|e| 10usize.pow(e)).collect();

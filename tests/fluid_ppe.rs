@@ -146,6 +146,15 @@ fn fixed_dt_beyond_a_limit_is_refused_unless_allowed() {
         e.contains("time.dt") && e.contains("cfl limit") && e.contains("allow_unstable"),
         "{e}"
     );
+    let allowed = Scene::load(
+        &path,
+        &["time.dt=2e-3".into(), "time.allow_unstable=true".into()],
+    )
+    .unwrap();
+    assert!(
+        Simulation::<2>::new(allowed).is_ok(),
+        "allow_unstable must accept the same dt"
+    );
 }
 
 #[test]
@@ -244,8 +253,7 @@ fn particles_on_a_wall_are_an_input_error() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
     let s = Scene::load(&path, &["bodies.0.shape.min=[-0.01,0.0]".into()]).unwrap();
     let e = isph::run::check(&s)
-        .err()
-        .expect("must be refused")
+        .expect_err("must be refused")
         .to_string();
     assert!(e.contains("overlap"), "{e}");
 }
