@@ -4,7 +4,19 @@
 //!   pressure Poisson equation assembled as a sparse SPD matrix and solved by the `isph-solvers`
 //!   crate, corrector, particle shifting.
 //!
-//! Shared pieces: free-surface detection ([`surface`]) and Fickian shifting ([`shifting`]).
+//! One step of [`Fluid::step`]: summation density (normalised by the ideal-lattice kernel sum, so the
+//! initial lattice has ρ = ρ0 exactly) → free surface ([`surface`]) → predictor u* = u + Δt (ν∇²u + g)
+//! → PPE ([`ppe`]) → corrector u = u* − Δt ∇p/ρ0 with wall contact → positions x += Δt (uⁿ + uⁿ⁺¹)/2
+//! → Fickian shifting ([`shifting`]).
+//!
+//! What still water needs, found the hard way and kept here so nobody removes it by accident:
+//! - volumes and 1/ρ from the rest density ρ0: the summation density of a surface particle is low only
+//!   because its support is cut; using it inflates its weights and pushes the surface up;
+//! - the kernel-corrected gradient (Bonet & Lok 1999), exact for the hydrostatic field at walls and at
+//!   the free surface; the symmetric form destabilises a compressed square lattice;
+//! - in ∇·u* the walls move with Δt g, because their PPE rows already impose ∂p/∂n = ρ0 g·n;
+//! - mirror ghosts for the air beyond free-surface neighbours in the Laplacian ([`ppe`]);
+//! - walls push and never pull; the density-error term counts only compression next to the surface.
 
 pub mod ppe;
 pub mod shifting;
