@@ -1,9 +1,8 @@
 //! Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad 2003, Alg. 9.1).
 
 use crate::ic0::Ic0;
-use crate::vecops::{dot, norm, spmv};
+use crate::vecops::{dot, norm, spmv, zip_apply};
 use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
-use rayon::prelude::*;
 use sprs::CsMat;
 use std::time::Instant;
 
@@ -49,11 +48,10 @@ enum Built {
 impl Built {
     fn apply(&self, r: &[f64], z: &mut [f64]) {
         match self {
-            Built::Jacobi(inv) => z
-                .par_iter_mut()
-                .zip(r.par_iter().zip(inv.par_iter()))
-                .with_min_len(4096)
-                .for_each(|(zi, (ri, di))| *zi = ri * di),
+            Built::Jacobi(inv) => {
+                z.copy_from_slice(r);
+                zip_apply(z, inv, |zi, di| zi * di);
+            }
             Built::Ic0(f) => f.apply(r, z),
         }
     }
@@ -113,9 +111,7 @@ impl LinearSolver for Pcg {
         let mut r = vec![0.0; n];
         if self.warm_start {
             spmv(a, x, &mut r);
-            r.par_iter_mut()
-                .zip(b.par_iter())
-                .for_each(|(ri, bi)| *ri = bi - *ri);
+            zip_apply(&mut r, b, |ri, bi| bi - ri);
         } else {
             x.iter_mut().for_each(|v| *v = 0.0);
             r.copy_from_slice(b);
@@ -145,23 +141,14 @@ impl LinearSolver for Pcg {
                 });
             }
             let alpha = rz / pap;
-            x.par_iter_mut()
-                .zip(p.par_iter())
-                .with_min_len(4096)
-                .for_each(|(xi, pi)| *xi += alpha * pi);
-            r.par_iter_mut()
-                .zip(ap.par_iter())
-                .with_min_len(4096)
-                .for_each(|(ri, api)| *ri -= alpha * api);
+            zip_apply(x, &p, |xi, pi| xi + alpha * pi);
+            zip_apply(&mut r, &ap, |ri, api| ri - alpha * api);
             rnorm = norm(&r);
             pre.apply(&r, &mut z);
             let rz_new = dot(&r, &z);
             let beta = rz_new / rz;
             rz = rz_new;
-            p.par_iter_mut()
-                .zip(z.par_iter())
-                .with_min_len(4096)
-                .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+            zip_apply(&mut p, &z, |pi, zi| zi + beta * pi);
             it += 1;
         }
         stats.iterations = it;

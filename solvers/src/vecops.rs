@@ -1,39 +1,64 @@
-//! Parallel vector kernels. Reductions sum fixed-size chunks in order, so the result is the same
-//! bit for bit whatever the number of threads.
+//! Vector kernels, parallel above [`PARALLEL_MIN`] entries. Reductions sum fixed-size chunks in
+//! order, so the result is the same bit for bit whatever the number of threads, parallel or not.
 
 use rayon::prelude::*;
 use sprs::CsMat;
 
 const CHUNK: usize = 8192;
 
-/// y = A x for CSR `a`, rows in parallel.
+/// Below this length the kernels run on the calling thread, with the same chunked reductions, so
+/// small systems do not wake the thread pool several times per iteration.
+pub const PARALLEL_MIN: usize = 20_000;
+
+/// y = A x for CSR `a`, rows in parallel for large systems.
 pub fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
     let ip = a.indptr();
     let ip = ip.raw_storage();
     let (ind, val) = (a.indices(), a.data());
-    y.par_iter_mut()
-        .enumerate()
-        .with_min_len(2048)
-        .for_each(|(i, yi)| {
-            let mut s = 0.0;
-            for k in ip[i]..ip[i + 1] {
-                s += val[k] * x[ind[k]];
-            }
-            *yi = s;
-        });
+    let row = |i: usize| -> f64 {
+        let mut s = 0.0;
+        for k in ip[i]..ip[i + 1] {
+            s += val[k] * x[ind[k]];
+        }
+        s
+    };
+    if y.len() < PARALLEL_MIN {
+        y.iter_mut().enumerate().for_each(|(i, yi)| *yi = row(i));
+    } else {
+        y.par_iter_mut()
+            .enumerate()
+            .with_min_len(2048)
+            .for_each(|(i, yi)| *yi = row(i));
+    }
 }
 
 /// a · b.
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let parts: Vec<f64> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
-        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p * q).sum())
-        .collect();
+    let chunk = |(x, y): (&[f64], &[f64])| -> f64 { x.iter().zip(y).map(|(p, q)| p * q).sum() };
+    let parts: Vec<f64> = if a.len() < PARALLEL_MIN {
+        a.chunks(CHUNK).zip(b.chunks(CHUNK)).map(chunk).collect()
+    } else {
+        a.par_chunks(CHUNK)
+            .zip(b.par_chunks(CHUNK))
+            .map(chunk)
+            .collect()
+    };
     parts.iter().sum()
 }
 
 /// ‖a‖₂.
 pub fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
+}
+
+/// y[i] = f(y[i], x[i]) for every i, in parallel for long vectors.
+pub fn zip_apply(y: &mut [f64], x: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
+    if y.len() < PARALLEL_MIN {
+        y.iter_mut().zip(x).for_each(|(yi, xi)| *yi = f(*yi, *xi));
+    } else {
+        y.par_iter_mut()
+            .zip(x.par_iter())
+            .with_min_len(4096)
+            .for_each(|(yi, xi)| *yi = f(*yi, *xi));
+    }
 }

@@ -235,7 +235,8 @@ fn size_mismatch_is_an_error() {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    let (a, b, _) = poisson(2, 70);
+    // 150² = 22,500 unknowns: above the length where the kernels go parallel.
+    let (a, b, _) = poisson(2, 150);
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

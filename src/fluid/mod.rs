@@ -426,12 +426,18 @@ impl<const D: usize> Fluid<D> {
         let div_u = divergence(parts, pairs, &volume, &u_star, div_operator);
         let t_pre = t_start.elapsed().as_secs_f64();
 
+        let near_surface: Vec<bool> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|a| surface[a] || pairs.nl.of(a).iter().any(|&b| surface[b as usize]))
+            .collect();
         let t0 = Instant::now();
         let sys = ppe::assemble(&ppe::PpeInput {
             parts,
             pairs,
             volume: &volume,
             surface: &surface,
+            near_surface: &near_surface,
             div_u: &div_u,
             rho0: &self.rho0,
             gravity: self.gravity,
@@ -516,18 +522,18 @@ impl<const D: usize> Fluid<D> {
                 }
             })
             .collect();
-        let mut v_new = u_star;
-        for a in 0..n {
-            if parts.kind[a] == Kind::Fluid {
-                v_new[a] = self.wall_contact(parts, pairs, a, v_new[a] + accel[a] * dt);
-            } else {
-                v_new[a] = parts.v[a];
-            }
-        }
-        let div_after = divergence(parts, pairs, &volume, &v_new, div_operator);
-        let near_surface: Vec<bool> = (0..n)
-            .map(|a| surface[a] || pairs.nl.of(a).iter().any(|&b| surface[b as usize]))
+        let v_new: Vec<Vector<D>> = (0..n)
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] == Kind::Fluid {
+                    self.wall_contact(parts, pairs, a, u_star[a] + accel[a] * dt)
+                } else {
+                    parts.v[a]
+                }
+            })
             .collect();
+        let div_after = divergence(parts, pairs, &volume, &v_new, div_operator);
         let shift = if self.spec.shifting {
             shifting::displacements(
                 parts,

@@ -56,6 +56,8 @@ pub struct PpeInput<'a, const D: usize> {
     pub volume: &'a [f64],
     /// Free-surface flags.
     pub surface: &'a [bool],
+    /// Free-surface particles and their neighbours.
+    pub near_surface: &'a [bool],
     /// ∇·u* per particle.
     pub div_u: &'a [f64],
     /// ρ0 per particle.
