@@ -123,11 +123,11 @@ fn dam_break_front_follows_martin_and_moyce() {
     .unwrap();
     assert!(run.stopped.is_none(), "{:?}", run.stopped);
     println!("dam break dx = {}: RMS {:?}", run.dx, run.rms);
-    // Measured at this resolution: 0.175 (Ocellaris table, 13 points) and 0.206 (PySPH digitisation,
-    // 4 points). The bound 0.25 sits above both and below the 0.33 of the weakest peer scheme; a
-    // front that stalls or races (wrong gravity, leaking floor) is off by more than 1.
+    // Measured at this resolution: 0.152 (Ocellaris table, 13 points) and 0.126 (PySPH digitisation,
+    // 4 points). The bound 0.2 leaves 30 % for platform round-off and sits at the best peer scheme's
+    // 0.20; a front that stalls or races (wrong gravity, leaking floor) is off by more than 1.
     for (name, rms, n) in &run.rms {
-        assert!(*n >= 4 && *rms < 0.25, "{name}: rms {rms} over {n} points");
+        assert!(*n >= 4 && *rms < 0.2, "{name}: rms {rms} over {n} points");
     }
     // The front at T = 3 lies between Z = 3.3 and 4.3 (experiment: 3.8 ± 0.2).
     let z3 = isph::study::reference::interpolate(&run.front, 3.0).unwrap();
