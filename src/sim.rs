@@ -209,7 +209,18 @@ impl<const D: usize> Simulation<D> {
 
     /// The current state as an output frame.
     pub fn frame(&self) -> Frame {
-        Frame::from_particles(&self.particles, self.t, self.step, Vec::new())
+        let mut extra = Vec::new();
+        if let Some(fluid) = &self.fluid
+            && fluid.surface.len() == self.particles.len()
+        {
+            let flags = fluid
+                .surface
+                .iter()
+                .map(|&s| if s { 1.0 } else { 0.0 })
+                .collect();
+            extra.push(("free_surface".to_string(), flags));
+        }
+        Frame::from_particles(&self.particles, self.t, self.step, extra)
     }
 
     /// The step the next iteration will take: the scene's fixed dt, or the tightest stability

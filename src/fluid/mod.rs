@@ -418,12 +418,19 @@ impl<const D: usize> Fluid<D> {
         // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
         // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
         // pair makes the projection non-normal and lets wall modes grow.
-        let plain = vec![nalgebra::SMatrix::<f64, D, D>::identity() / self.gradient_factor; n];
+        let plain = nalgebra::SMatrix::<f64, D, D>::identity() / self.gradient_factor;
         let div_operator = match self.spec.pressure_gradient {
-            GradientKind::Symmetric => &plain,
-            GradientKind::Corrected => &correction,
+            GradientKind::Symmetric => None,
+            GradientKind::Corrected => Some(correction.as_slice()),
         };
-        let div_u = divergence(parts, pairs, &volume, &u_star, div_operator);
+        let div_u = divergence(
+            parts,
+            pairs,
+            &volume,
+            &u_star,
+            div_operator,
+            self.gradient_factor,
+        );
         let t_pre = t_start.elapsed().as_secs_f64();
 
         let near_surface: Vec<bool> = (0..n)
@@ -516,7 +523,7 @@ impl<const D: usize> Fluid<D> {
                     {
                         &correction[a]
                     } else {
-                        &plain[a]
+                        &plain
                     };
                     -(c * g) / self.rho0[a]
                 }
@@ -533,7 +540,14 @@ impl<const D: usize> Fluid<D> {
                 }
             })
             .collect();
-        let div_after = divergence(parts, pairs, &volume, &v_new, div_operator);
+        let div_after = divergence(
+            parts,
+            pairs,
+            &volume,
+            &v_new,
+            div_operator,
+            self.gradient_factor,
+        );
         let shift = if self.spec.shifting {
             shifting::displacements(
                 parts,
@@ -602,13 +616,15 @@ impl<const D: usize> Fluid<D> {
 }
 
 /// ∇·u_a = Σ_b V_b (u_b − u_a)·∇_a W_ab over fluid and wall neighbours (walls at rest).
-/// With the kernel-gradient correction `c` of each particle.
+/// With the kernel-gradient correction `c` of each particle, or (None) divided by the lattice
+/// gradient factor `factor`.
 fn divergence<const D: usize>(
     parts: &Particles<D>,
     pairs: &Pairs<D>,
     volume: &[f64],
     u: &[Vector<D>],
-    c: &[nalgebra::SMatrix<f64, D, D>],
+    c: Option<&[nalgebra::SMatrix<f64, D, D>]>,
+    factor: f64,
 ) -> Vec<f64> {
     (0..parts.len())
         .into_par_iter()
@@ -621,7 +637,12 @@ fn divergence<const D: usize>(
             pairs.for_each(a, |b, r_ab, r| {
                 let kb = parts.kind[b];
                 if kb == Kind::Fluid || kb.is_boundary() {
-                    s += volume[b] * (u[b] - u[a]).dot(&(c[a] * pairs.kernel.grad(&r_ab, r)));
+                    let g = pairs.kernel.grad(&r_ab, r);
+                    let g = match c {
+                        Some(c) => c[a] * g,
+                        None => g / factor,
+                    };
+                    s += volume[b] * (u[b] - u[a]).dot(&g);
                 }
             });
             s
