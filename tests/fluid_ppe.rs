@@ -257,3 +257,23 @@ fn particles_on_a_wall_are_an_input_error() {
         .to_string();
     assert!(e.contains("overlap"), "{e}");
 }
+
+#[test]
+fn same_scene_and_threads_give_bit_identical_results() {
+    // DESIGN.md: deterministic output. Two dam-break runs of 60 steps on the same thread pool must
+    // agree to the last bit, for the direct and an iterative solver.
+    for solver in ["fluid.solver=cholesky", "fluid.solver=pcg-ic0"] {
+        let run = || {
+            let mut sim = Simulation::<2>::new(scene(
+                "cases/dam_break_2d.toml",
+                &[solver, "time.max_steps=60"],
+            ))
+            .unwrap();
+            sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+            (sim.particles.x.clone(), sim.particles.p.clone())
+        };
+        let (x1, p1) = run();
+        let (x2, p2) = run();
+        assert!(x1 == x2 && p1 == p2, "{solver}: runs differ");
+    }
+}
