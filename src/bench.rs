@@ -3,7 +3,6 @@
 use crate::kernel::{Kernel, KernelKind};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::Vector;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// One row of the neighbour-search benchmark.
@@ -58,24 +57,21 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Density summation over a neighbour list: the traversal every SPH step does at least once.
+/// Density summation Σ_b W_ab over a neighbour list (unit masses): the traversal every SPH step
+/// does at least once.
 pub fn density_sum<const D: usize>(
     x: &[Vector<D>],
     nl: &NeighbourList,
     k: &Kernel<D>,
     dom: &Domain<D>,
 ) -> Vec<f64> {
-    (0..x.len())
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|a| {
-            let mut s = k.w(0.0);
-            for &b in nl.of(a) {
-                s += k.w(dom.displacement(&x[a], &x[b as usize]).norm());
-            }
-            s
-        })
-        .collect()
+    let pairs = crate::operators::Pairs {
+        x,
+        nl,
+        kernel: k,
+        domain: dom,
+    };
+    pairs.density_sum(&vec![1.0; x.len()])
 }
 
 /// Build + one traversal at each size in `sizes`, h = 1.3 dx (support 2.6 dx); brute force where

@@ -44,20 +44,6 @@ impl<const D: usize> Pairs<'_, D> {
             })
             .collect()
     }
-
-    /// ∇·r_a = −Σ_b V_b r_ab·∇_a W_ab, equal to D inside the fluid and smaller near a free surface
-    /// (Lee et al. 2008, eq. 27), for every particle.
-    pub fn position_divergence(&self, volume: &[f64]) -> Vec<f64> {
-        (0..self.x.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                let mut s = 0.0;
-                self.for_each(a, |b, _, r| s -= volume[b] * r * self.kernel.dw_dr(r));
-                s
-            })
-            .collect()
-    }
 }
 
 /// Kernel sum Σ_b W(|x_b|) dx^D over an ideal square/cubic lattice of spacing `dx` around a site
@@ -67,7 +53,8 @@ pub fn lattice_kernel_sum<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
     lattice_sum::<D>(kernel, dx, |k, r| k.w(r)) * dx.powi(D as i32)
 }
 
-/// −Σ_b V_b r W'(r) over the ideal lattice: the interior value of [`Pairs::position_divergence`].
+/// −Σ_b V_b r W'(r) over the ideal lattice: the interior value of ∇·r = −Σ_b V_b r_ab·∇_a W_ab
+/// (Lee et al. 2008), D times the lattice factor of the SPH gradient.
 pub fn lattice_position_divergence<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
     -lattice_sum::<D>(kernel, dx, |k, r| r * k.dw_dr(r)) * dx.powi(D as i32)
 }
