@@ -262,6 +262,12 @@ fn check(scene_path: &Path, set: &[String]) -> Result<()> {
         "memory estimate: {:.1} MiB (state and neighbour list)",
         report.memory_bytes / (1u64 << 20) as f64
     );
+    if report.ppe_matrix_bytes > 0.0 {
+        println!(
+            "  PPE matrix: {:.1} MiB; a Cholesky factor holds about 5-10x that in 2-D and far more in 3-D (see `isph bench ppe`)",
+            report.ppe_matrix_bytes / (1u64 << 20) as f64
+        );
+    }
     if report.physics.is_empty() {
         println!("physics: none (nothing moves)");
     } else {

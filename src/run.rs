@@ -99,8 +99,10 @@ pub struct CheckReport {
     pub bodies: Vec<(String, Kind, usize)>,
     /// Total particles.
     pub particles: usize,
-    /// Estimated peak memory [bytes].
+    /// Estimated memory of the particle state and neighbour list [bytes].
     pub memory_bytes: f64,
+    /// Estimated memory of the PPE matrix (CSR values and indices) [bytes]; 0 without `[fluid]`.
+    pub ppe_matrix_bytes: f64,
     /// Time-step limits at the reference speed, and that speed [m/s].
     pub limits: Vec<timestep::Limit>,
     /// Reference speed used for the CFL limit [m/s].
@@ -144,6 +146,12 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
         bodies,
         particles: parts.len(),
         memory_bytes: neighbour_bytes + state_bytes,
+        // One row per fluid or wall particle, (neighbours + 1) entries of 8-byte value + 8-byte index.
+        ppe_matrix_bytes: if scene.fluid.is_some() {
+            n * (per + 1.0) * 16.0
+        } else {
+            0.0
+        },
         limits,
         reference_speed: speed,
         physics: scene.enabled_physics(),
