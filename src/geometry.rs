@@ -3,7 +3,7 @@
 
 use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::{Body, Scene, SceneError, Shape};
+use crate::scene::{Scene, SceneError, Shape};
 
 /// Particles closer than this fraction of dx count as overlapping.
 const OVERLAP_FRACTION: f64 = 0.5;
@@ -34,7 +34,7 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
             .map(|v| Vector::<D>::from_fn(|k, _| v[k]))
             .unwrap_or_else(Vector::<D>::zeros);
         let before = parts.len();
-        for (x, layer) in lattice::<D>(&body.shape, scene.dx) {
+        for x in lattice::<D>(&body.shape, scene.dx) {
             if !dom.contains(&x) {
                 return Err(SceneError::invalid(
                     format!("bodies[{bi}].shape"),
@@ -48,7 +48,7 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                     ),
                 ));
             }
-            parts.push(x, v0, mass, rho0, body.kind, mi as u16, bi as u16, layer);
+            parts.push(x, v0, mass, rho0, body.kind, mi as u16, bi as u16);
         }
         if parts.len() == before {
             return Err(SceneError::invalid(
@@ -104,14 +104,14 @@ fn sites(len: f64, dx: f64) -> usize {
     (len / dx + 1e-9).round().max(0.0) as usize
 }
 
-/// Lattice points of one shape, each with its wall layer (0 outside containers).
-pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<(Vector<D>, u8)> {
+/// Lattice points of one shape.
+pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
     let mut out = Vec::new();
     match shape {
         Shape::Box { min, max } => {
             let n: [usize; D] = std::array::from_fn(|k| sites(max[k] - min[k], dx));
             for_each_index(&n.map(|c| c as isize), &[0; D], |idx| {
-                out.push((site(min, idx, dx), 0));
+                out.push(site(min, idx, dx));
             });
         }
         Shape::Container {
@@ -129,20 +129,9 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<(Vector<D>, u8)> {
             }
             let span: [isize; D] = std::array::from_fn(|k| hi[k] - lo[k]);
             for_each_index(&span, &lo, |idx| {
-                // Distance in layers from the inner box (0 = inside).
-                let mut depth = 0isize;
-                for k in 0..D {
-                    let dk = if idx[k] < 0 {
-                        -idx[k]
-                    } else if idx[k] >= n[k] {
-                        idx[k] - n[k] + 1
-                    } else {
-                        0
-                    };
-                    depth = depth.max(dk);
-                }
-                if depth > 0 {
-                    out.push((site(min, idx, dx), depth as u8));
+                // Every site of the padded box that lies outside the inner box.
+                if (0..D).any(|k| idx[k] < 0 || idx[k] >= n[k]) {
+                    out.push(site(min, idx, dx));
                 }
             });
         }
@@ -155,7 +144,7 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<(Vector<D>, u8)> {
                 let x = site(centre, idx, dx);
                 let c = Vector::<D>::from_fn(|k, _| centre[k]);
                 if (x - c).norm() <= *radius {
-                    out.push((x, 0));
+                    out.push(x);
                 }
             });
         }
@@ -187,15 +176,6 @@ fn for_each_index<const D: usize>(
         }
         f(&idx);
     }
-}
-
-/// Particle count per body, by building each body's lattice alone.
-pub fn count_per_body<const D: usize>(scene: &Scene) -> Vec<(&Body, usize)> {
-    scene
-        .bodies
-        .iter()
-        .map(|b| (b, lattice::<D>(&b.shape, scene.dx).len()))
-        .collect()
 }
 
 /// Fluid column height along the last axis (used for velocity scales √(2gH) in time-step limits).

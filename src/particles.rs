@@ -45,11 +45,6 @@ impl Kind {
         }
     }
 
-    /// Kind from its numeric code (as stored in output files).
-    pub fn from_code(code: u8) -> Option<Kind> {
-        Kind::ALL.get(code as usize).copied()
-    }
-
     /// True for kinds that never move by themselves (walls and solids bound the fluid).
     pub fn is_boundary(self) -> bool {
         matches!(self, Kind::Wall | Kind::Solid)
@@ -78,9 +73,6 @@ pub struct Particles<const D: usize> {
     pub material: Vec<u16>,
     /// Index into the scene's bodies (the body that created the particle).
     pub body: Vec<u16>,
-    /// For particles made by a `container` shape: layer counted from the inside (1 = next to the
-    /// contents, 2.. = dummy layers). 0 for every other particle.
-    pub wall_layer: Vec<u8>,
 }
 
 impl<const D: usize> Particles<D> {
@@ -105,7 +97,6 @@ impl<const D: usize> Particles<D> {
         kind: Kind,
         material: u16,
         body: u16,
-        wall_layer: u8,
     ) {
         self.x.push(x);
         self.v.push(v);
@@ -115,7 +106,6 @@ impl<const D: usize> Particles<D> {
         self.kind.push(kind);
         self.material.push(material);
         self.body.push(body);
-        self.wall_layer.push(wall_layer);
     }
 
     /// Volume m/ρ of particle `i` [m^D].
@@ -135,7 +125,7 @@ impl<const D: usize> Particles<D> {
 
     /// Bytes held by the arrays (for memory estimates).
     pub fn bytes_per_particle() -> usize {
-        2 * D * 8 + 3 * 8 + 1 + 2 + 2 + 1
+        2 * D * 8 + 3 * 8 + 1 + 2 + 2
     }
 
     /// Kinetic energy Σ ½ m |v|² of the particles of `kind` [J (per metre in 2-D)].

@@ -121,10 +121,15 @@ pub fn check(scene: &Scene) -> Result<CheckReport, SimError> {
 
 fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
     let parts: Particles<D> = geometry::build::<D>(scene)?;
-    let counts = geometry::count_per_body::<D>(scene);
-    let bodies = counts
+    let mut counts = vec![0usize; scene.bodies.len()];
+    for &b in &parts.body {
+        counts[b as usize] += 1;
+    }
+    let bodies = scene
+        .bodies
         .iter()
-        .map(|(b, n)| (b.name.clone(), b.kind, *n))
+        .zip(counts)
+        .map(|(b, n)| (b.name.clone(), b.kind, n))
         .collect();
     let n = parts.len() as f64;
     // Neighbours within 2h on the initial lattice: volume of the support ball over dx^D.

@@ -30,7 +30,6 @@ fn sample_particles() -> Particles<3> {
             Kind::ALL[i % 5],
             0,
             (i % 3) as u16,
-            0,
         );
         p.p[i] = f * std::f64::consts::PI;
     }

@@ -36,14 +36,9 @@ impl LinearSolver for Cholesky {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, SolveError> {
-        check_input(a, b, x, false)?;
+        let mut stats = check_input(a, b, x, false)?;
+        stats.iterations = 1;
         let n = b.len();
-        let mut stats = SolveStats {
-            unknowns: n,
-            nnz: a.nnz(),
-            iterations: 1,
-            ..Default::default()
-        };
         if n == 0 {
             return Ok(stats);
         }

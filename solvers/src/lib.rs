@@ -97,13 +97,14 @@ pub trait LinearSolver: Send + Sync {
     fn name(&self) -> String;
 }
 
-/// Checks shapes and finiteness shared by every solver.
+/// Checks shapes and finiteness shared by every solver; returns the statistics with the system's
+/// size filled in.
 pub(crate) fn check_input(
     a: &CsMat<f64>,
     b: &[f64],
     x: &[f64],
     guess_used: bool,
-) -> Result<(), SolveError> {
+) -> Result<SolveStats, SolveError> {
     let (r, c) = a.shape();
     if r != c {
         return Err(SolveError::Shape(format!("matrix is {r} × {c}")));
@@ -140,7 +141,11 @@ pub(crate) fn check_input(
             value,
         });
     }
-    Ok(())
+    Ok(SolveStats {
+        unknowns: r,
+        nnz: a.nnz(),
+        ..Default::default()
+    })
 }
 
 /// Relative residual ‖b − A x‖ / ‖b‖ (absolute when b = 0).

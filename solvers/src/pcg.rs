@@ -72,13 +72,8 @@ impl LinearSolver for Pcg {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, SolveError> {
-        check_input(a, b, x, self.warm_start)?;
+        let mut stats = check_input(a, b, x, self.warm_start)?;
         let n = b.len();
-        let mut stats = SolveStats {
-            unknowns: n,
-            nnz: a.nnz(),
-            ..Default::default()
-        };
         let t0 = Instant::now();
         let pre = match self.preconditioner {
             Preconditioner::Jacobi => {

@@ -276,10 +276,11 @@ impl<const D: usize> Fluid<D> {
         let velocity_bound = spec
             .velocity_bound
             .unwrap_or(20.0 * reference_speed.max(1e-3));
+        let lattice_div_r = operators::lattice_position_divergence(kernel, scene.dx);
         Fluid {
             lattice_sum: operators::lattice_kernel_sum(kernel, scene.dx),
-            lattice_div_r: operators::lattice_position_divergence(kernel, scene.dx),
-            gradient_factor: operators::lattice_position_divergence(kernel, scene.dx) / D as f64,
+            lattice_div_r,
+            gradient_factor: lattice_div_r / D as f64,
             laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
             threshold,
             gravity,

@@ -117,7 +117,6 @@ pub struct McapWriter {
     writer: Option<mcap::Writer<BufWriter<File>>>,
     particles: u16,
     diagnostics: u16,
-    frames: u32,
     steps: u32,
 }
 
@@ -174,7 +173,6 @@ impl McapWriter {
             writer: Some(w),
             particles,
             diagnostics,
-            frames: 0,
             steps: 0,
         })
     }
@@ -242,7 +240,6 @@ impl McapWriter {
         };
         let r = self.writer()?.write_to_known_channel(&header, &json);
         r.map_err(|e| self.mcap_err(e))?;
-        self.frames += 1;
         Ok(())
     }
 
@@ -280,11 +277,6 @@ impl McapWriter {
             w.finish().map_err(|e| self.mcap_err(e))?;
         }
         Ok(())
-    }
-
-    /// Frames written so far.
-    pub fn frames_written(&self) -> u32 {
-        self.frames
     }
 }
 
