@@ -59,6 +59,11 @@ pub fn lattice_position_divergence<const D: usize>(kernel: &Kernel<D>, dx: f64) 
     -lattice_sum::<D>(kernel, dx, |k, r| r * k.dw_dr(r)) * dx.powi(D as i32)
 }
 
+/// Σ_b |∇_a W_ab|² over the ideal lattice (the site itself excluded, where ∇W = 0).
+pub fn lattice_gradient_square_sum<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
+    lattice_sum::<D>(kernel, dx, |k, r| k.dw_dr(r).powi(2))
+}
+
 fn lattice_sum<const D: usize>(
     kernel: &Kernel<D>,
     dx: f64,

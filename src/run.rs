@@ -143,7 +143,7 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
     let state_bytes = n * Particles::<D>::bytes_per_particle() as f64 * 2.0; // state + last good copy
     let speed = timestep::reference_speed(scene, &parts);
     let limits = if scene.fluid.is_some() {
-        timestep::limits(scene, speed)
+        timestep::limits(scene, speed, speed)
     } else {
         Vec::new()
     };

@@ -138,7 +138,7 @@ impl Observer for Discard {
 }
 
 /// Adds the fields of `extra` (an object) to `record`.
-fn merge(record: &mut serde_json::Value, extra: serde_json::Value) {
+pub(crate) fn merge(record: &mut serde_json::Value, extra: serde_json::Value) {
     if let (Some(r), serde_json::Value::Object(e)) = (record.as_object_mut(), extra) {
         r.extend(e);
     }
@@ -176,7 +176,7 @@ impl<const D: usize> Simulation<D> {
         if let (Some(dt), Some(_)) = (scene.time.dt, &scene.fluid)
             && !scene.time.allow_unstable
         {
-            for l in timestep::limits(&scene, speed) {
+            for l in timestep::limits(&scene, speed, speed) {
                 if dt > l.dt {
                     return Err(SceneError::invalid(
                         "time.dt",
@@ -234,7 +234,7 @@ impl<const D: usize> Simulation<D> {
         } else {
             0.0
         };
-        let limits = timestep::limits(&self.scene, u_max);
+        let limits = timestep::limits(&self.scene, u_max, self.reference_speed);
         let dt = match (self.scene.time.dt, timestep::tightest(&limits)) {
             (Some(dt), _) => dt,
             (None, Some(l)) if !self.scene.enabled_physics().is_empty() => l.dt,

@@ -30,11 +30,25 @@ pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f
     v0.max((2.0 * g * height).sqrt())
 }
 
-/// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step).
-pub fn limits(scene: &Scene, u_max: f64) -> Vec<Limit> {
+/// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step);
+/// `reference_speed` sets the default sound speed of `wcsph`.
+pub fn limits(scene: &Scene, u_max: f64, reference_speed: f64) -> Vec<Limit> {
     let h = scene.h();
     let cfl = scene.time.cfl.unwrap_or(DEFAULT_CFL);
     let mut out = Vec::new();
+    if let Some(spec) = &scene.fluid
+        && spec.scheme == crate::fluid::SchemeKind::Wcsph
+    {
+        let c0 = spec.sound_speed(reference_speed);
+        // Acoustic Courant: dt ≤ C h / (c0 + u_max) (Monaghan 1992, eq. 4.12; methods.md §2.7).
+        out.push(Limit {
+            name: "acoustic",
+            dt: cfl * h / (c0 + u_max),
+            formula: format!(
+                "{cfl} h / (c0 + u_max) with h = {h:.4e} m, c0 = {c0:.4e} m/s, u_max = {u_max:.4e} m/s"
+            ),
+        });
+    }
     if u_max > 0.0 {
         // Courant: dt ≤ C h / u_max (Monaghan 1992; methods.md §2.7).
         out.push(Limit {

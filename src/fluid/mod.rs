@@ -1,10 +1,18 @@
-//! Fluid dynamics: the pressure schemes behind one interface.
+//! Fluid dynamics: three pressure schemes on the same particles, walls and output.
 //!
-//! - `ppe` ([`ppe`]): the ISPH projection (Cummins & Rudman 1999; Shao & Lo 2003) — predictor,
-//!   pressure Poisson equation assembled as a sparse SPD matrix and solved by the `isph-solvers`
-//!   crate, corrector, particle shifting.
+//! - `ppe` ([`projection`], [`ppe`]): the ISPH projection (Cummins & Rudman 1999; Shao & Lo 2003) —
+//!   predictor, pressure Poisson equation assembled as a sparse SPD matrix and solved by the
+//!   `isph-solvers` crate, corrector, particle shifting.
+//! - `homogenise` ([`homogenise`]): the explicit, matrix-free density-homogenising iteration.
+//! - `wcsph` ([`wcsph`]): weakly compressible SPH with the Tait equation of state and δ-SPH, the
+//!   explicit reference.
 //!
-//! One step of [`Fluid::step`]: summation density (normalised by the ideal-lattice kernel sum, so the
+//! What they share lives here: summation density, free-surface flags, the predictor
+//! u* = u + Δt (ν∇²u + Π + g), wall contact, shifting and the diagnostics every scheme reports
+//! (density error, ∇·u, kinetic energy, pressure iterations), so that `isph compare` compares
+//! pressure schemes and nothing else.
+//!
+//! One projection step: summation density (normalised by the ideal-lattice kernel sum, so the
 //! initial lattice has ρ = ρ0 exactly) → free surface ([`surface`]) → predictor u* = u + Δt (ν∇²u + g)
 //! → PPE ([`ppe`]) → corrector u = u* − Δt ∇p/ρ0 with wall contact → positions x += Δt (uⁿ + uⁿ⁺¹)/2
 //! → Fickian shifting ([`shifting`]).
@@ -18,9 +26,12 @@
 //! - mirror ghosts for the air beyond free-surface neighbours in the Laplacian ([`ppe`]);
 //! - walls push and never pull; the density-error term counts only compression next to the surface.
 
+pub mod homogenise;
 pub mod ppe;
+pub mod projection;
 pub mod shifting;
 pub mod surface;
+pub mod wcsph;
 
 use crate::scene::SceneError;
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
@@ -33,6 +44,21 @@ pub enum SchemeKind {
     /// ISPH projection with a sparse pressure Poisson equation.
     #[default]
     Ppe,
+    /// Explicit density-homogenising pressure iteration (matrix-free).
+    Homogenise,
+    /// Weakly compressible SPH (Tait equation of state, δ-SPH).
+    Wcsph,
+}
+
+impl SchemeKind {
+    /// Name as written in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SchemeKind::Ppe => "ppe",
+            SchemeKind::Homogenise => "homogenise",
+            SchemeKind::Wcsph => "wcsph",
+        }
+    }
 }
 
 /// Linear solver of the pressure Poisson equation.
@@ -93,8 +119,14 @@ pub enum GradientKind {
 fn default_tolerance() -> f64 {
     1e-8
 }
-fn default_max_iterations() -> usize {
-    10_000
+fn default_density_tolerance() -> f64 {
+    1e-4
+}
+fn default_relaxation() -> f64 {
+    0.5
+}
+fn default_density_diffusion() -> f64 {
+    0.1
 }
 fn default_alpha() -> f64 {
     0.02
@@ -116,12 +148,29 @@ pub struct FluidSpec {
     /// PPE solver.
     #[serde(default)]
     pub solver: SolverKind,
-    /// Relative residual tolerance of the iterative solvers.
+    /// Relative residual tolerance of the iterative PPE solvers.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Iteration cap of the iterative solvers.
-    #[serde(default = "default_max_iterations")]
-    pub max_iterations: usize,
+    /// Iteration cap of the pressure solve: PCG (default 10000) or the homogenising loop (default 100).
+    #[serde(default)]
+    pub max_iterations: Option<usize>,
+    /// `homogenise`: the loop stops when the mean density error of the predicted state is below this
+    /// (default 1e-4: at the 1e-3 of graphics codes still water stirs at 0.3 √(gH) within 0.5 s,
+    /// because each step may leave that much compression, i.e. a velocity error of 1e-3 Δx/Δt).
+    #[serde(default = "default_density_tolerance")]
+    pub density_tolerance: f64,
+    /// `homogenise`: … and the largest is below this (default 10 × `density_tolerance`).
+    #[serde(default)]
+    pub density_tolerance_max: Option<f64>,
+    /// `homogenise`: relaxation ω of the pressure update, in (0, 1].
+    #[serde(default = "default_relaxation")]
+    pub relaxation: f64,
+    /// `wcsph`: speed of sound c0 [m/s] (default 10 × the scene's reference speed, Mach 0.1).
+    #[serde(default)]
+    pub sound_speed: Option<f64>,
+    /// `wcsph`: δ of the δ-SPH density diffusion (Molteni & Colagrossi 2009), in [0, 1].
+    #[serde(default = "default_density_diffusion")]
+    pub density_diffusion: f64,
     /// PPE source term.
     #[serde(default)]
     pub source: SourceKind,
@@ -135,10 +184,11 @@ pub struct FluidSpec {
     /// Pressure gradient of the corrector.
     #[serde(default)]
     pub pressure_gradient: GradientKind,
-    /// Artificial viscosity coefficient α (Monaghan 1992) with the reference speed as velocity
-    /// scale, in [0, 1]; 0 turns it off.
+    /// Artificial viscosity coefficient α (Monaghan 1992), in [0, 1]; 0 turns it off. The velocity
+    /// scale is the reference speed (`ppe`, `homogenise`; default 0) or the sound speed (`wcsph`;
+    /// default 0.02).
     #[serde(default)]
-    pub artificial_viscosity: f64,
+    pub artificial_viscosity: Option<f64>,
     /// Fickian particle shifting (Lind et al. 2012).
     #[serde(default = "default_true")]
     pub shifting: bool,
@@ -160,6 +210,33 @@ impl FluidSpec {
         }
     }
 
+    /// Iteration cap of the pressure solve.
+    pub fn max_iterations(&self) -> usize {
+        self.max_iterations.unwrap_or(match self.scheme {
+            SchemeKind::Homogenise => 100,
+            _ => 10_000,
+        })
+    }
+
+    /// Artificial viscosity coefficient.
+    pub fn artificial_viscosity(&self) -> f64 {
+        self.artificial_viscosity.unwrap_or(match self.scheme {
+            SchemeKind::Wcsph => 0.02,
+            _ => 0.0,
+        })
+    }
+
+    /// Largest compression the homogenising loop accepts.
+    pub fn density_tolerance_max(&self) -> f64 {
+        self.density_tolerance_max
+            .unwrap_or(10.0 * self.density_tolerance)
+    }
+
+    /// Speed of sound of `wcsph` for a scene whose reference speed is `reference_speed`.
+    pub fn sound_speed(&self, reference_speed: f64) -> f64 {
+        self.sound_speed.unwrap_or(10.0 * reference_speed.max(1e-3))
+    }
+
     /// Checks every value of the table.
     pub fn validate(&self) -> Result<(), SceneError> {
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
@@ -169,11 +246,59 @@ impl FluidSpec {
                 "must be in (0, 1)",
             ));
         }
-        if self.max_iterations == 0 {
+        if self.max_iterations == Some(0) {
             return Err(SceneError::invalid(
                 "fluid.max_iterations",
                 0,
                 "must be ≥ 1",
+            ));
+        }
+        if !(self.density_tolerance > 0.0 && self.density_tolerance < 1.0) {
+            return Err(SceneError::invalid(
+                "fluid.density_tolerance",
+                self.density_tolerance,
+                "must be in (0, 1)",
+            ));
+        }
+        if let Some(t) = self.density_tolerance_max
+            && !(t >= self.density_tolerance && t < 1.0)
+        {
+            return Err(SceneError::invalid(
+                "fluid.density_tolerance_max",
+                t,
+                "must be in [density_tolerance, 1)",
+            ));
+        }
+        if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
+            return Err(SceneError::invalid(
+                "fluid.relaxation",
+                self.relaxation,
+                "must be in (0, 1]",
+            ));
+        }
+        if let Some(c) = self.sound_speed
+            && !(c > 0.0 && c.is_finite())
+        {
+            return Err(SceneError::invalid(
+                "fluid.sound_speed",
+                c,
+                "must be > 0 and finite",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.density_diffusion) {
+            return Err(SceneError::invalid(
+                "fluid.density_diffusion",
+                self.density_diffusion,
+                "must be in [0, 1]",
+            ));
+        }
+        if let Some(a) = self.artificial_viscosity
+            && !(0.0..=1.0).contains(&a)
+        {
+            return Err(SceneError::invalid(
+                "fluid.artificial_viscosity",
+                a,
+                "must be in [0, 1]",
             ));
         }
         if !(0.0..=1.0).contains(&self.alpha) {
@@ -218,7 +343,36 @@ use crate::particles::{Kind, Particles, Vector};
 use crate::scene::Scene;
 use crate::sim::SimError;
 use rayon::prelude::*;
-use std::time::Instant;
+
+/// Kernel-gradient correction matrix of one particle.
+pub(crate) type Correction<const D: usize> = nalgebra::SMatrix<f64, D, D>;
+
+/// How a scheme moves positions once the new velocity is known.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PositionUpdate {
+    /// x += Δt (uⁿ + uⁿ⁺¹)/2 (Cummins & Rudman 1999, eq. 18).
+    Trapezoid,
+    /// x += Δt uⁿ⁺¹: the positions whose density the scheme has checked (homogenise), or the
+    /// symplectic-Euler drift (wcsph).
+    Forward,
+}
+
+/// What a scheme hands to [`Fluid::finish`].
+pub(crate) struct StepEnd<'a, const D: usize> {
+    /// V = m/ρ0.
+    pub volume: &'a [f64],
+    /// New velocity before wall contact.
+    pub velocity: Vec<Vector<D>>,
+    /// Free-surface flags and free-surface particles with their neighbours.
+    pub surface: Vec<bool>,
+    pub near_surface: Vec<bool>,
+    /// Kernel-gradient correction (for the ∇·u diagnostic).
+    pub correction: &'a [Correction<D>],
+    /// Position update rule.
+    pub positions: PositionUpdate,
+    /// Pressure iterations of this step (PCG or homogenising loop; 0 for explicit schemes).
+    pub iterations: usize,
+}
 
 /// The fluid module of a simulation: state kept between steps and the step itself.
 pub struct Fluid<const D: usize> {
@@ -230,6 +384,8 @@ pub struct Fluid<const D: usize> {
     lattice_sum: f64,
     /// ∇·r of an interior particle on the ideal lattice (D × the gradient moment).
     lattice_div_r: f64,
+    /// Σ_b |∇_a W_ab|² on the ideal lattice (stiffness of the homogenising loop).
+    lattice_gradient_square: f64,
     /// Lattice factors of the gradient/divergence (∇·r / D) and of the Brookshaw Laplacian: the
     /// operators are divided by them so that on the initial lattice they are exact for linear and
     /// quadratic fields, and the PPE Laplacian matches the divergence of the gradient.
@@ -241,8 +397,12 @@ pub struct Fluid<const D: usize> {
     mu: Vec<f64>,
     /// Velocity above which the run stops [m/s].
     pub velocity_bound: f64,
-    /// Velocity scale of the scene [m/s] (artificial viscosity).
+    /// Velocity scale of the artificial viscosity [m/s]: the reference speed, or c0 for `wcsph`.
     velocity_scale: f64,
+    /// Speed of sound of `wcsph` [m/s] (0 for the incompressible schemes).
+    pub sound_speed: f64,
+    /// `wcsph`, `homogenise`: the initial state has been set up (hydrostatic pressure).
+    initialised: bool,
     dx: f64,
     /// Free-surface flags of the last step.
     pub surface: Vec<bool>,
@@ -269,17 +429,23 @@ impl<const D: usize> Fluid<D> {
             .iter()
             .map(|&m| scene.materials[m as usize].viscosity)
             .collect();
-        let solver = spec.solver.build(spec.tolerance, spec.max_iterations);
+        let solver = spec.solver.build(spec.tolerance, spec.max_iterations());
         let threshold = spec
             .free_surface_threshold
             .unwrap_or(if D == 2 { 0.75 } else { 0.8 });
         let velocity_bound = spec
             .velocity_bound
             .unwrap_or(20.0 * reference_speed.max(1e-3));
+        let sound_speed = if spec.scheme == SchemeKind::Wcsph {
+            spec.sound_speed(reference_speed)
+        } else {
+            0.0
+        };
         let lattice_div_r = operators::lattice_position_divergence(kernel, scene.dx);
         Fluid {
             lattice_sum: operators::lattice_kernel_sum(kernel, scene.dx),
             lattice_div_r,
+            lattice_gradient_square: operators::lattice_gradient_square_sum(kernel, scene.dx),
             gradient_factor: lattice_div_r / D as f64,
             laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
             threshold,
@@ -288,11 +454,284 @@ impl<const D: usize> Fluid<D> {
             rho0,
             mu,
             velocity_bound,
-            velocity_scale: reference_speed,
+            velocity_scale: if sound_speed > 0.0 {
+                sound_speed
+            } else {
+                reference_speed
+            },
+            sound_speed,
+            initialised: false,
             dx: scene.dx,
             surface: vec![false; parts.len()],
             spec,
         }
+    }
+
+    /// Name of the scheme and its main setting, e.g. `ppe:cholesky`, `homogenise:0.001`,
+    /// `wcsph:c0=28.3`.
+    pub fn label(&self) -> String {
+        match self.spec.scheme {
+            SchemeKind::Ppe => format!("ppe:{}", self.solver.name()),
+            SchemeKind::Homogenise => format!("homogenise:{}", self.spec.density_tolerance),
+            SchemeKind::Wcsph => format!("wcsph:c0={:.4}", self.sound_speed),
+        }
+    }
+
+    /// Largest fluid speed [m/s].
+    pub fn max_speed(parts: &Particles<D>) -> f64 {
+        (0..parts.len())
+            .filter(|&i| parts.kind[i] == Kind::Fluid)
+            .map(|i| parts.v[i].norm())
+            .fold(0.0, f64::max)
+    }
+
+    /// One step of length `dt` of the scene's pressure scheme on the pairs of the current positions.
+    pub fn step(
+        &mut self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        dt: f64,
+    ) -> Result<serde_json::Value, SimError> {
+        match self.spec.scheme {
+            SchemeKind::Ppe => self.step_projection(parts, pairs, dt),
+            SchemeKind::Homogenise => self.step_homogenise(parts, pairs, dt),
+            SchemeKind::Wcsph => self.step_wcsph(parts, pairs, dt),
+        }
+    }
+
+    /// Summation density of the fluid particles normalised by the lattice sum (so the initial
+    /// lattice has ρ = ρ0 exactly); ρ0 for the others.
+    fn summation_density(&self, parts: &mut Particles<D>, pairs: &Pairs<D>) {
+        let sum = pairs.density_sum(&parts.mass);
+        for (a, s) in sum.into_iter().enumerate() {
+            parts.rho[a] = if parts.kind[a] == Kind::Fluid {
+                s / self.lattice_sum
+            } else {
+                self.rho0[a]
+            };
+        }
+    }
+
+    /// Particle volumes from the rest density, V = m/ρ0: the flow is incompressible, and the
+    /// summation density of a particle near the free surface is low only because its support is
+    /// cut. Using it would inflate the surface particles' weights and depress the pressure one row
+    /// below.
+    fn rest_volumes(&self, parts: &Particles<D>) -> Vec<f64> {
+        (0..parts.len())
+            .map(|a| parts.mass[a] / self.rho0[a])
+            .collect()
+    }
+
+    /// Free-surface flags, and the flags of surface particles together with their neighbours.
+    fn free_surface(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        volume: &[f64],
+    ) -> (Vec<bool>, Vec<bool>) {
+        let surface = surface::detect(parts, pairs, volume, self.lattice_div_r, self.threshold);
+        let near_surface: Vec<bool> = (0..parts.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|a| surface[a] || pairs.nl.of(a).iter().any(|&b| surface[b as usize]))
+            .collect();
+        (surface, near_surface)
+    }
+
+    /// Kernel-gradient correction over fluid and boundary neighbours.
+    fn correction(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        volume: &[f64],
+    ) -> Vec<Correction<D>> {
+        operators::gradient_correction(
+            pairs,
+            volume,
+            |b| in_fluid_problem(parts, b),
+            self.gradient_factor,
+        )
+    }
+
+    /// Predictor: u* = u + Δt (ν∇²u + Π + g), Morris et al. (1997) eq. 8, with Monaghan's (1992)
+    /// artificial viscosity Π when enabled; walls are at rest (no-slip) for viscosity. Boundary
+    /// entries hold Δt g: in the projection's ∇·u* the walls move with the fluid's gravity step,
+    /// because their PPE rows impose ∂p/∂n = ρ0 g·n, which already balances gravity at the wall.
+    fn predictor(&self, parts: &Particles<D>, pairs: &Pairs<D>, dt: f64) -> Vec<Vector<D>> {
+        let kernel = pairs.kernel;
+        let av = self.spec.artificial_viscosity();
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return if parts.kind[a].is_boundary() {
+                        self.gravity * dt
+                    } else {
+                        Vector::<D>::zeros()
+                    };
+                }
+                let mut visc = Vector::<D>::zeros();
+                pairs.for_each(a, |b, r_ab, r| {
+                    let kb = parts.kind[b];
+                    if r == 0.0 || !(kb == Kind::Fluid || kb.is_boundary()) {
+                        return;
+                    }
+                    let (mu_b, vb) = if kb == Kind::Fluid {
+                        (self.mu[b], parts.v[b])
+                    } else {
+                        (self.mu[a], Vector::<D>::zeros())
+                    };
+                    let c = parts.mass[b] * (self.mu[a] + mu_b) / (self.rho0[a] * self.rho0[b])
+                        * kernel.laplacian_factor(r)
+                        / self.laplacian_factor;
+                    let u_ab = parts.v[a] - vb;
+                    visc += u_ab * c;
+                    // Artificial viscosity (Monaghan 1992, eq. 4.2), only between approaching pairs.
+                    let approach = u_ab.dot(&r_ab);
+                    if av > 0.0 && approach < 0.0 {
+                        let h = kernel.h();
+                        let rho_bar = 0.5 * (self.rho0[a] + self.rho0[b]);
+                        let pi_ab = -av * self.velocity_scale * h * approach
+                            / (rho_bar * (r * r + 0.01 * h * h));
+                        visc -= kernel.grad(&r_ab, r) * (parts.mass[b] * pi_ab);
+                    }
+                });
+                parts.v[a] + (visc + self.gravity) * dt
+            })
+            .collect()
+    }
+
+    /// Adds to the fluid pressures the hydrostatic pressure ρ0 |g| d at the depth d below the top
+    /// of each particle's body: the start of the explicit schemes, which would otherwise let still
+    /// water fall until its compression builds the pressure up.
+    fn add_hydrostatic_pressure(&self, parts: &mut Particles<D>) {
+        let g = self.gravity.norm();
+        if g == 0.0 {
+            return;
+        }
+        let up = -self.gravity / g;
+        let bodies = parts
+            .body
+            .iter()
+            .map(|&b| b as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut top = vec![f64::NEG_INFINITY; bodies];
+        for a in 0..parts.len() {
+            if parts.kind[a] == Kind::Fluid {
+                let b = parts.body[a] as usize;
+                top[b] = top[b].max(parts.x[a].dot(&up));
+            }
+        }
+        for a in 0..parts.len() {
+            if parts.kind[a] == Kind::Fluid {
+                let depth = top[parts.body[a] as usize] - parts.x[a].dot(&up);
+                parts.p[a] += self.rho0[a] * g * depth;
+            }
+        }
+    }
+
+    /// Wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, eq. 27, walls at rest):
+    /// p_w = (Σ_f p_f W_wf + ρ0 g·Σ_f r_wf W_wf) / Σ_f W_wf; walls with no fluid neighbour get 0.
+    /// With `clamp`, no less than 0 (for the symmetric gradient, where the negative hydrostatic
+    /// extension above the waterline would pull); without, the hydrostatic extension, which the
+    /// corrected gradient needs to stay exact at the waterline. Writes the boundary entries of `p`.
+    fn extrapolate_wall_pressure(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        p: &mut [f64],
+        clamp: bool,
+    ) {
+        let kernel = pairs.kernel;
+        let wall: Vec<(usize, f64)> = (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .filter(|&a| parts.kind[a].is_boundary())
+            .map(|a| {
+                let (mut num, mut den) = (0.0, 0.0);
+                pairs.for_each(a, |b, r_ab, r| {
+                    if parts.kind[b] == Kind::Fluid {
+                        let w = kernel.w(r);
+                        num += (p[b] + self.rho0[b] * self.gravity.dot(&r_ab)) * w;
+                        den += w;
+                    }
+                });
+                let pw = if den > 0.0 { num / den } else { 0.0 };
+                (a, if clamp { pw.max(0.0) } else { pw })
+            })
+            .collect();
+        for (a, pw) in wall {
+            p[a] = pw;
+        }
+    }
+
+    /// −(1/ρ0) ∇p in the kernel-corrected difference form −(1/ρ0) C_a Σ_b V_b (p_b − p_a) ∇_a W_ab
+    /// (Bonet & Lok 1999): exact for linear p, so still water stays still at walls and at the free
+    /// surface; Lind et al. (2012) pair it with shifting, which keeps particles from clumping. Walls
+    /// push and never pull: a wall enters with no less than the hydrostatic extrapolation from the
+    /// fluid particle, max(p_w, p_a + ρ0 g·(x_w − x_a)) — equal to p_w in equilibrium, but a fluid
+    /// particle whose pressure spikes is not drawn into the wall.
+    pub(crate) fn corrected_pressure_acceleration(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        volume: &[f64],
+        correction: &[Correction<D>],
+        p: &[f64],
+    ) -> Vec<Vector<D>> {
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return Vector::<D>::zeros();
+                }
+                let mut g = Vector::<D>::zeros();
+                pairs.for_each(a, |b, r_ab, r| {
+                    if in_fluid_problem(parts, b) {
+                        let pb = if parts.kind[b].is_boundary() {
+                            p[b].max(p[a] - self.rho0[a] * self.gravity.dot(&r_ab))
+                        } else {
+                            p[b]
+                        };
+                        g += pairs.kernel.grad(&r_ab, r) * (volume[b] * (pb - p[a]));
+                    }
+                });
+                -(correction[a] * g) / self.rho0[a]
+            })
+            .collect()
+    }
+
+    /// −(1/ρ) ∇p in the symmetric form ρ_a Σ_b m_b (p_a/ρ_a² + p_b/ρ_b²) ∇_a W_ab (Monaghan 1992,
+    /// eq. 3.3), divided by the lattice gradient factor, over fluid and boundary neighbours with
+    /// densities `rho`: momentum-conserving and repulsive under positive pressure.
+    fn symmetric_pressure_acceleration(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        p: &[f64],
+        rho: &[f64],
+    ) -> Vec<Vector<D>> {
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return Vector::<D>::zeros();
+                }
+                let pa = p[a] / (rho[a] * rho[a]);
+                let mut g = Vector::<D>::zeros();
+                pairs.for_each(a, |b, r_ab, r| {
+                    if in_fluid_problem(parts, b) {
+                        let pb = p[b] / (rho[b] * rho[b]);
+                        g += pairs.kernel.grad(&r_ab, r) * (parts.mass[b] * (pa + pb));
+                    }
+                });
+                -g / self.gradient_factor
+            })
+            .collect()
     }
 
     /// Wall contact: a fluid particle closer than 0.75 Δx to wall particles (at rest the nearest is Δx
@@ -323,238 +762,36 @@ impl<const D: usize> Fluid<D> {
         if vn < 0.0 { v - n * vn } else { v }
     }
 
-    /// Name of the scheme and solver, e.g. `ppe:cholesky`.
-    pub fn label(&self) -> String {
-        format!("ppe:{}", self.solver.name())
-    }
-
-    /// Largest fluid speed [m/s].
-    pub fn max_speed(parts: &Particles<D>) -> f64 {
-        (0..parts.len())
-            .filter(|&i| parts.kind[i] == Kind::Fluid)
-            .map(|i| parts.v[i].norm())
-            .fold(0.0, f64::max)
-    }
-
-    /// One projection step of length `dt` on the pairs of the current positions.
-    pub fn step(
+    /// The end of every scheme's step: wall contact, positions, shifting, the velocity bound and the
+    /// diagnostics all schemes report: density error max(|ρ/ρ0 − 1|) and mean over fluid particles
+    /// away from the free surface (ρ of the start of the step), ∇·u of the new velocity (corrected
+    /// divergence, max and mean over the same particles), kinetic energy, pressure iterations.
+    pub(crate) fn finish(
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         dt: f64,
+        end: StepEnd<D>,
     ) -> Result<serde_json::Value, SimError> {
-        let t_start = Instant::now();
         let n = parts.len();
-        let kernel = pairs.kernel;
-        // Summation density normalised by the lattice sum, so the initial lattice has ρ = ρ0 exactly.
-        let sum = pairs.density_sum(&parts.mass);
-        for a in 0..n {
-            parts.rho[a] = if parts.kind[a] == Kind::Fluid {
-                sum[a] / self.lattice_sum
-            } else {
-                self.rho0[a]
-            };
-        }
-        // Particle volumes from the rest density: the flow is incompressible, and the summation
-        // density of a particle near the free surface is low only because its support is cut. Using it
-        // would inflate the surface particles' weights and depress the pressure one row below.
-        let volume: Vec<f64> = (0..n).map(|a| parts.mass[a] / self.rho0[a]).collect();
-        let surface = surface::detect(parts, pairs, &volume, self.lattice_div_r, self.threshold);
-        // Predictor: u* = u + Δt (ν∇²u + g), Morris et al. (1997) eq. 8; walls are at rest (no-slip)
-        // for viscosity. In ∇·u* the walls carry Δt g too: their PPE rows impose ∂p/∂n = ρ0 g·n,
-        // which already balances gravity at the wall, so a velocity jump Δt g must not be counted
-        // as compression a second time.
-        let u_star: Vec<Vector<D>> = (0..n)
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if parts.kind[a] != Kind::Fluid {
-                    return if parts.kind[a].is_boundary() {
-                        self.gravity * dt
-                    } else {
-                        Vector::<D>::zeros()
-                    };
-                }
-                let mut visc = Vector::<D>::zeros();
-                pairs.for_each(a, |b, _, r| {
-                    let kb = parts.kind[b];
-                    if r == 0.0 || !(kb == Kind::Fluid || kb.is_boundary()) {
-                        return;
-                    }
-                    let mu_b = if kb == Kind::Fluid {
-                        self.mu[b]
-                    } else {
-                        self.mu[a]
-                    };
-                    let vb = if kb == Kind::Fluid {
-                        parts.v[b]
-                    } else {
-                        Vector::<D>::zeros()
-                    };
-                    let c = parts.mass[b] * (self.mu[a] + mu_b) / (self.rho0[a] * self.rho0[b])
-                        * kernel.laplacian_factor(r)
-                        / self.laplacian_factor;
-                    visc += (parts.v[a] - vb) * c;
-                    // Artificial viscosity (Monaghan 1992, eq. 4.2) with the scene's velocity scale in
-                    // place of the sound speed: damps particle-scale modes, only between approaching pairs.
-                    let u_ab = parts.v[a] - vb;
-                    let r_ab = pairs.domain.displacement(&pairs.x[a], &pairs.x[b]);
-                    let approach = u_ab.dot(&r_ab);
-                    if self.spec.artificial_viscosity > 0.0 && approach < 0.0 {
-                        let h = kernel.h();
-                        let rho_bar = 0.5 * (self.rho0[a] + self.rho0[b]);
-                        let pi_ab =
-                            -self.spec.artificial_viscosity * self.velocity_scale * h * approach
-                                / (rho_bar * (r * r + 0.01 * h * h));
-                        visc -= kernel.grad(&r_ab, r) * (parts.mass[b] * pi_ab);
-                    }
-                });
-                parts.v[a] + (visc + self.gravity) * dt
-            })
-            .collect();
-        let in_fluid_problem =
-            |b: usize| parts.kind[b] == Kind::Fluid || parts.kind[b].is_boundary();
-        let correction =
-            operators::gradient_correction(pairs, &volume, in_fluid_problem, self.gradient_factor);
-        // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
-        // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
-        // pair makes the projection non-normal and lets wall modes grow.
-        let plain = nalgebra::SMatrix::<f64, D, D>::identity() / self.gradient_factor;
-        let div_operator = match self.spec.pressure_gradient {
-            GradientKind::Symmetric => None,
-            GradientKind::Corrected => Some(correction.as_slice()),
-        };
-        let div_u = divergence(
-            parts,
-            pairs,
-            &volume,
-            &u_star,
-            div_operator,
-            self.gradient_factor,
-        );
-        let t_pre = t_start.elapsed().as_secs_f64();
-
-        let near_surface: Vec<bool> = (0..n)
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|a| surface[a] || pairs.nl.of(a).iter().any(|&b| surface[b as usize]))
-            .collect();
-        let t0 = Instant::now();
-        let sys = ppe::assemble(&ppe::PpeInput {
-            parts,
-            pairs,
-            volume: &volume,
-            surface: &surface,
-            near_surface: &near_surface,
-            div_u: &div_u,
-            rho0: &self.rho0,
-            gravity: self.gravity,
-            alpha: self.spec.alpha(),
-            dt,
-            laplacian_factor: self.laplacian_factor,
-        });
-        let t_assembly = t0.elapsed().as_secs_f64();
-        let t1 = Instant::now();
-        let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
-        let stats = self
-            .solver
-            .solve(&sys.a, &sys.b, &mut p)
-            .map_err(|e| SimError::Solver {
-                t_step: dt,
-                source: e,
-            })?;
-        let t_solve = t1.elapsed().as_secs_f64();
-
-        let t2 = Instant::now();
-        parts.p.iter_mut().for_each(|v| *v = 0.0);
-        for (i, &a) in sys.particle_of.iter().enumerate() {
-            parts.p[a] = p[i];
-        }
-        // Corrector: u = u* − Δt ∇p/ρ. Walls push and never pull. In the symmetric form a wall enters
-        // with max(p_w, 0) (Adami et al. 2012): the hydrostatic extension is negative above the
-        // waterline. In the difference forms a wall enters with no less than the hydrostatic
-        // extrapolation from the fluid particle, max(p_w, p_a + ρ0 g·(x_w − x_a)): equal to p_w in
-        // equilibrium, but a fluid particle whose pressure spikes is not drawn into the wall.
-        let p_wall_symmetric = |b: usize| parts.p[b].max(0.0);
-        let p_wall_difference = |a: usize, b: usize, r_ab: &Vector<D>| {
-            parts.p[b].max(parts.p[a] - self.rho0[a] * self.gravity.dot(r_ab))
-        };
-        let accel: Vec<Vector<D>> = (0..n)
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if parts.kind[a] != Kind::Fluid {
-                    return Vector::<D>::zeros();
-                }
-                let mut g = Vector::<D>::zeros();
-                // Free-surface particles always use the corrected form: with p = 0 on them the symmetric
-                // form sees only the pressure below, gives half the support and lets the surface sink.
-                let symmetric =
-                    self.spec.pressure_gradient == GradientKind::Symmetric && !surface[a];
-                if symmetric {
-                    // ρ_a Σ_b m_b (p_a/ρ_a² + p_b/ρ_b²) ∇_a W_ab (Monaghan 1992, eq. 3.3): conserves momentum
-                    // and is repulsive between particles under positive pressure, so they do not clump.
-                    let pa = parts.p[a].max(0.0) / (self.rho0[a] * self.rho0[a]);
-                    pairs.for_each(a, |b, r_ab, r| {
-                        if in_fluid_problem(b) {
-                            let pb_raw = if parts.kind[b].is_boundary() {
-                                p_wall_symmetric(b)
-                            } else {
-                                parts.p[b].max(0.0)
-                            };
-                            let pb = pb_raw / (self.rho0[b] * self.rho0[b]);
-                            g += kernel.grad(&r_ab, r) * (parts.mass[b] * (pa + pb));
-                        }
-                    });
-                    -g / self.gradient_factor
-                } else {
-                    // Σ_b V_b (p_b − p_a) ∇̃_a W_ab, kernel-corrected (Bonet & Lok 1999): exact for linear
-                    // p; Lind et al. (2012) pair it with shifting, which keeps particles from clumping.
-                    pairs.for_each(a, |b, r_ab, r| {
-                        if in_fluid_problem(b) {
-                            let pb = if parts.kind[b].is_boundary() {
-                                p_wall_difference(a, b, &r_ab)
-                            } else {
-                                parts.p[b]
-                            };
-                            g += kernel.grad(&r_ab, r) * (volume[b] * (pb - parts.p[a]));
-                        }
-                    });
-                    let c = if self.spec.pressure_gradient == GradientKind::Corrected || surface[a]
-                    {
-                        &correction[a]
-                    } else {
-                        &plain
-                    };
-                    -(c * g) / self.rho0[a]
-                }
-            })
-            .collect();
         let v_new: Vec<Vector<D>> = (0..n)
             .into_par_iter()
             .with_min_len(512)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
-                    self.wall_contact(parts, pairs, a, u_star[a] + accel[a] * dt)
+                    self.wall_contact(parts, pairs, a, end.velocity[a])
                 } else {
                     parts.v[a]
                 }
             })
             .collect();
-        let div_after = divergence(
-            parts,
-            pairs,
-            &volume,
-            &v_new,
-            div_operator,
-            self.gradient_factor,
-        );
+        let div_after = divergence(parts, pairs, end.volume, &v_new, Some(end.correction), 1.0);
         let shift = if self.spec.shifting {
             shifting::displacements(
                 parts,
                 pairs,
-                &volume,
-                &near_surface,
+                end.volume,
+                &end.near_surface,
                 self.spec.shifting_coefficient,
                 self.dx,
                 dt,
@@ -562,27 +799,31 @@ impl<const D: usize> Fluid<D> {
         } else {
             vec![Vector::<D>::zeros(); n]
         };
-        // Positions: x += Δt (u^n + u^{n+1})/2 (Cummins & Rudman 1999, eq. 18), then the shift.
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
-                parts.x[a] += (parts.v[a] + v_new[a]) * (0.5 * dt) + shift[a];
+                let drift = match end.positions {
+                    PositionUpdate::Trapezoid => (parts.v[a] + v_new[a]) * (0.5 * dt),
+                    PositionUpdate::Forward => v_new[a] * dt,
+                };
+                parts.x[a] += drift + shift[a];
                 parts.v[a] = v_new[a];
             }
         }
-        // Diagnostics over fluid particles off the free surface.
-        let (mut max_rho, mut sum_rho, mut max_div, mut count) = (0.0f64, 0.0, 0.0f64, 0usize);
+        let (mut max_rho, mut sum_rho, mut max_div, mut sum_div, mut count) =
+            (0.0f64, 0.0, 0.0f64, 0.0, 0usize);
         for a in 0..n {
-            if parts.kind[a] == Kind::Fluid && !near_surface[a] {
+            if parts.kind[a] == Kind::Fluid && !end.near_surface[a] {
                 let e = (parts.rho[a] / self.rho0[a] - 1.0).abs();
                 max_rho = max_rho.max(e);
                 sum_rho += e;
                 max_div = max_div.max(div_after[a].abs());
+                sum_div += div_after[a].abs();
                 count += 1;
             }
         }
-        let t_rest = t_pre + t2.elapsed().as_secs_f64();
-        let surface_count = surface.iter().filter(|s| **s).count();
-        self.surface = surface;
+        let mean = |s: f64| if count > 0 { s / count as f64 } else { 0.0 };
+        let surface_count = end.surface.iter().filter(|s| **s).count();
+        self.surface = end.surface;
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid && parts.v[a].norm() > self.velocity_bound {
                 return Err(SimError::VelocityBound {
@@ -595,36 +836,31 @@ impl<const D: usize> Fluid<D> {
         }
         Ok(serde_json::json!({
             "scheme": self.label(),
-            "unknowns": stats.unknowns,
-            "nnz": stats.nnz,
-            "factor_nnz": stats.factor_nnz,
-            "pinned": sys.pinned,
-            "iterations": stats.iterations,
-            "residual": stats.residual,
-            "reused_symbolic": stats.reused_symbolic,
+            "iterations": end.iterations,
             "free_surface_particles": surface_count,
             "density_error_max": max_rho,
-            "density_error_mean": if count > 0 { sum_rho / count as f64 } else { 0.0 },
+            "density_error_mean": mean(sum_rho),
             "divergence_max": max_div,
+            "divergence_mean": mean(sum_div),
             "kinetic_energy": parts.kinetic_energy(Kind::Fluid),
-            "wall_assembly_s": t_assembly,
-            "wall_solve_s": t_solve,
-            "wall_solve_setup_s": stats.setup_s,
-            "wall_solve_factor_s": stats.factor_s,
-            "wall_rest_s": t_rest,
         }))
     }
+}
+
+/// Fluid particles and the boundaries (walls, solids) that bound them.
+pub(crate) fn in_fluid_problem<const D: usize>(parts: &Particles<D>, b: usize) -> bool {
+    parts.kind[b] == Kind::Fluid || parts.kind[b].is_boundary()
 }
 
 /// ∇·u_a = Σ_b V_b (u_b − u_a)·∇_a W_ab over fluid and wall neighbours (walls at rest).
 /// With the kernel-gradient correction `c` of each particle, or (None) divided by the lattice
 /// gradient factor `factor`.
-fn divergence<const D: usize>(
+pub(crate) fn divergence<const D: usize>(
     parts: &Particles<D>,
     pairs: &Pairs<D>,
     volume: &[f64],
     u: &[Vector<D>],
-    c: Option<&[nalgebra::SMatrix<f64, D, D>]>,
+    c: Option<&[Correction<D>]>,
     factor: f64,
 ) -> Vec<f64> {
     (0..parts.len())

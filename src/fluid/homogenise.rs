@@ -1,0 +1,236 @@
+//! The density-homogenising pressure step: explicit, matrix-free.
+//!
+//! **What is reconstructed.** The welding papers that use it (Komen, Shigeta, Tanaka et al. 2017–2021)
+//! credit a "density homogenizing algorithm" to Okachi et al., whose description could not be found
+//! (methods.md §1.1). The name says what it does — iterate until every particle's density is ρ0 —
+//! and this module builds that from published schemes that do exactly this (methods.md §1.3):
+//! the predictor–corrector loop of PCISPH (Solenthaler & Pajarola 2009), with its stiffness δ
+//! evaluated per particle, the relaxation and the p ≥ 0 clamp of IISPH (Ihmsen et al. 2014), and the
+//! stopping rule of both (mean and largest density error). Linearised, the loop is a relaxed Jacobi
+//! iteration on the density-invariant PPE of Shao & Lo (2003); so `homogenise` and
+//! `ppe` with `source = "density_invariant"` are the local and the global solve of the same
+//! condition, which is what `isph compare` lets one weigh.
+//!
+//! **One step.** Summation density and free surface as in the projection; u* = u + Δt (ν∇²u + g);
+//! pressure warm-started from the last step (the first step from the hydrostatic pressure below the
+//! top of each body: a Jacobi-type loop needs O(rows²) iterations to build a column's weight up
+//! from zero). Then, for k = 0, 1, …:
+//! 1. a^p = −(1/ρ0) ∇p in the symmetric form (Monaghan 1992, eq. 3.3), walls with Adami et al.'s
+//!    (2012) extrapolated pressure, no less than 0. (The kernel-corrected difference form of the
+//!    projection does not work here: with wall pressures extrapolated from the fluid, a fluid
+//!    particle's own pressure raises its walls' by as much, so a compressed particle next to a wall
+//!    is never pushed off it, and the loop raises its pressure without bound.)
+//! 2. predicted positions x* = xⁿ + Δt (u* + Δt a^p) and their summation density ρ* (walls fixed);
+//!    the density error e = (ρ* − ρⁿ)/ρ0 + (ρⁿ/ρ0 − 1): the change over the step plus the error the
+//!    step starts with, of which only compression counts for particles near the free surface
+//!    (their summation density is low because their support is cut, not because they are
+//!    rarefied — the same rule as the projection's density term);
+//! 3. stop when mean and max of the complementarity error — |e| where p > 0, max(e, 0) where
+//!    p = 0 (a particle under pressure must sit at ρ0, one without may be rarefied) — are below
+//!    `density_tolerance` and `density_tolerance_max`, after at least one update, or at
+//!    `max_iterations` (reported: `homogenise_converged = false`);
+//! 4. p ← max(0, p + ω K_a ρ0 e_a). The free surface needs no flag: its particles are rarefied
+//!    and the clamp keeps them at p = 0 (Ihmsen et al. 2014); holding the flagged ones at 0
+//!    instead leaves their density uncontrolled, and the row below throws them off.
+//!
+//! Finally uⁿ⁺¹ = u* + Δt a^p and xⁿ⁺¹ = xⁿ + Δt uⁿ⁺¹ — exactly the positions whose density was
+//! checked — then wall contact and shifting as in every scheme.
+//!
+//! **Stiffness.** K_a = S f ρ0² / (Δt² m_a² (|Σ_b ∇W_ab|² + Σ_b∈fluid |∇W_ab|²)) is the inverse of
+//! ∂ρ*_a/∂p_a for the operators used here (S the lattice kernel sum that normalises ρ, f the lattice
+//! gradient factor); it is PCISPH's δ (their eq. 8) written per particle. The denominator is held
+//! at no less than half its ideal-lattice value, so a particle with few neighbours is not given an
+//! unbounded stiffness.
+
+use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem};
+use crate::operators::Pairs;
+use crate::particles::{Kind, Particles, Vector};
+use crate::sim::SimError;
+use rayon::prelude::*;
+
+/// Pressure updates every step takes, converged or not: a stale warm-start pressure would keep
+/// pushing after the compression that raised it is gone (rarefaction is never "an error" to the
+/// stopping rule), and would throw water that rebounds from a wall (Solenthaler & Pajarola 2009
+/// take at least 3).
+const MIN_ITERATIONS: usize = 1;
+
+impl<const D: usize> Fluid<D> {
+    /// One density-homogenising step of length `dt`.
+    pub(crate) fn step_homogenise(
+        &mut self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        dt: f64,
+    ) -> Result<serde_json::Value, SimError> {
+        let n = parts.len();
+        let kernel = pairs.kernel;
+        if !self.initialised {
+            self.add_hydrostatic_pressure(parts);
+            self.initialised = true;
+        }
+        self.summation_density(parts, pairs);
+        let volume = self.rest_volumes(parts);
+        let (surface, near_surface) = self.free_surface(parts, pairs, &volume);
+        let u_star = self.predictor(parts, pairs, dt);
+        let correction = self.correction(parts, pairs, &volume);
+        let stiffness = self.stiffness(parts, pairs, dt);
+
+        let mut p: Vec<f64> = (0..n)
+            .map(|a| {
+                if parts.kind[a] == Kind::Fluid {
+                    parts.p[a].max(0.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let (tol_mean, tol_max) = (
+            self.spec.density_tolerance,
+            self.spec.density_tolerance_max(),
+        );
+        let cap = self.spec.max_iterations();
+        let omega = self.spec.relaxation;
+        let mut iterations = 0;
+        let (mut accel, mut err_mean, mut err_max, mut converged);
+        loop {
+            self.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+            accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &self.rho0);
+            let predicted: Vec<Vector<D>> = (0..n)
+                .map(|a| {
+                    if parts.kind[a] == Kind::Fluid {
+                        parts.x[a] + (u_star[a] + accel[a] * dt) * dt
+                    } else {
+                        parts.x[a]
+                    }
+                })
+                .collect();
+            // Summation density at the predicted positions, over the pairs of the start of the step.
+            let rho_star: Vec<f64> = (0..n)
+                .into_par_iter()
+                .with_min_len(512)
+                .map(|a| {
+                    if parts.kind[a] != Kind::Fluid {
+                        return self.rho0[a];
+                    }
+                    let mut s = parts.mass[a] * kernel.w(0.0);
+                    for &b in pairs.nl.of(a) {
+                        let b = b as usize;
+                        let r = pairs
+                            .domain
+                            .displacement(&predicted[a], &predicted[b])
+                            .norm();
+                        s += parts.mass[b] * kernel.w(r);
+                    }
+                    s
+                })
+                .collect();
+            // Density error of the predicted state (module doc): the change over the step plus the
+            // deviation the step starts with — all of it inside, only compression near the surface.
+            let error: Vec<f64> = (0..n)
+                .map(|a| {
+                    if parts.kind[a] != Kind::Fluid {
+                        return 0.0;
+                    }
+                    let start = parts.rho[a] / self.rho0[a] - 1.0;
+                    let change = rho_star[a] / self.lattice_sum / self.rho0[a] - start - 1.0;
+                    change
+                        + if near_surface[a] {
+                            start.max(0.0)
+                        } else {
+                            start
+                        }
+                })
+                .collect();
+            let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
+            for a in 0..n {
+                if parts.kind[a] == Kind::Fluid {
+                    // Complementarity: a particle under pressure must sit at ρ0; one at p = 0 may
+                    // be rarefied (it is not held together).
+                    let e = if p[a] > 0.0 {
+                        error[a].abs()
+                    } else {
+                        error[a].max(0.0)
+                    };
+                    sum += e;
+                    max = max.max(e);
+                    count += 1;
+                }
+            }
+            err_mean = if count > 0 { sum / count as f64 } else { 0.0 };
+            err_max = max;
+            converged = err_mean <= tol_mean && err_max <= tol_max;
+            if (converged && iterations >= MIN_ITERATIONS) || iterations >= cap {
+                break;
+            }
+            // p ← max(0, p + ω K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
+            for a in 0..n {
+                if parts.kind[a] == Kind::Fluid {
+                    p[a] = (p[a] + omega * stiffness[a] * self.rho0[a] * error[a]).max(0.0);
+                }
+            }
+            iterations += 1;
+        }
+        parts.p.copy_from_slice(&p);
+        let velocity: Vec<Vector<D>> = (0..n)
+            .map(|a| {
+                if parts.kind[a] == Kind::Fluid {
+                    u_star[a] + accel[a] * dt
+                } else {
+                    parts.v[a]
+                }
+            })
+            .collect();
+        let mut report = self.finish(
+            parts,
+            pairs,
+            dt,
+            StepEnd {
+                volume: &volume,
+                velocity,
+                surface,
+                near_surface,
+                correction: &correction,
+                positions: PositionUpdate::Forward,
+                iterations,
+            },
+        )?;
+        crate::sim::merge(
+            &mut report,
+            serde_json::json!({
+                "homogenise_converged": converged,
+                "predicted_compression_mean": err_mean,
+                "predicted_compression_max": err_max,
+            }),
+        );
+        Ok(report)
+    }
+
+    /// K_a = S f ρ0² / (Δt² m_a² (|Σ_b ∇W_ab|² + Σ_b∈fluid |∇W_ab|²)) per fluid particle (module doc).
+    fn stiffness(&self, parts: &Particles<D>, pairs: &Pairs<D>, dt: f64) -> Vec<f64> {
+        let floor = self.lattice_gradient_square;
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return 0.0;
+                }
+                let mut sum = Vector::<D>::zeros();
+                let mut sum_sq = 0.0;
+                pairs.for_each(a, |b, r_ab, r| {
+                    if in_fluid_problem(parts, b) {
+                        let g = pairs.kernel.grad(&r_ab, r);
+                        sum += g;
+                        if parts.kind[b] == Kind::Fluid {
+                            sum_sq += g.norm_squared();
+                        }
+                    }
+                });
+                let den = (sum.norm_squared() + sum_sq).max(floor);
+                let m = parts.mass[a];
+                self.lattice_sum * self.gradient_factor * self.rho0[a] * self.rho0[a]
+                    / (dt * dt * m * m * den)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,164 @@
+//! Weakly compressible SPH, the explicit reference scheme (Monaghan 1994; methods.md §2.7).
+//!
+//! - Density by the continuity equation, Dρ_a/Dt = ρ_a Σ_b V_b (u_a − u_b)·∇_a W_ab / f, plus the
+//!   δ-SPH diffusion of Molteni & Colagrossi (2009, eq. 8) with the hydrostatic part taken out
+//!   (Fourtakas et al. 2019): 2δ h c0 Σ_b∈fluid V_b [(ρ_a − ρ_b) − ρ0 g·r_ab / c0²] F_ab,
+//!   F_ab = r_ab·∇_a W_ab / (r² + η²) ≤ 0, so that still water under gravity is not diffused.
+//! - Pressure from the Tait equation p = B ((ρ/ρ0)^7 − 1), B = ρ0 c0² / 7 (Monaghan 1994, eq. 3.1;
+//!   Batchelor's γ = 7), c0 = 10 × the reference speed unless the scene sets `sound_speed`.
+//! - Momentum: the symmetric pressure gradient, Morris viscosity and Monaghan's artificial viscosity
+//!   with c0 as velocity scale (the shared predictor), gravity.
+//! - Walls: the same particles as for the other schemes, with the pressure extrapolated from the fluid
+//!   (Adami, Hu & Adams 2012) and the density that pressure gives through the equation of state.
+//! - Time integration: symplectic Euler (kick uⁿ⁺¹ = uⁿ + Δt a(xⁿ, uⁿ, ρⁿ), then drift
+//!   xⁿ⁺¹ = xⁿ + Δt uⁿ⁺¹ and ρⁿ⁺¹ = ρⁿ + Δt Dρ/Dt(xⁿ, uⁿ⁺¹)), under the acoustic limit Δt ≤ C h / (c0 + u_max) ([`crate::timestep`]).
+//!
+//! The initial density is the equation of state's inverse of the initial pressure (zero, or the
+//! scene's flow field) plus the hydrostatic pressure below the top of each fluid body, so that still
+//! water starts in equilibrium instead of in free fall.
+
+use super::{Fluid, PositionUpdate, StepEnd};
+use crate::operators::Pairs;
+use crate::particles::{Kind, Particles, Vector};
+use crate::sim::SimError;
+use rayon::prelude::*;
+
+/// Polytropic exponent of the Tait equation (Monaghan 1994).
+const GAMMA: i32 = 7;
+
+impl<const D: usize> Fluid<D> {
+    /// Tait stiffness B = ρ0 c0² / γ of particle `a`.
+    fn tait_b(&self, a: usize) -> f64 {
+        self.rho0[a] * self.sound_speed * self.sound_speed / GAMMA as f64
+    }
+
+    /// p = B ((ρ/ρ0)^γ − 1) (Monaghan 1994, eq. 3.1).
+    fn tait_pressure(&self, a: usize, rho: f64) -> f64 {
+        self.tait_b(a) * ((rho / self.rho0[a]).powi(GAMMA) - 1.0)
+    }
+
+    /// ρ = ρ0 (1 + p/B)^(1/γ), the inverse of [`Fluid::tait_pressure`] (p > −B).
+    fn tait_density(&self, a: usize, p: f64) -> f64 {
+        self.rho0[a]
+            * (1.0 + p / self.tait_b(a))
+                .max(1e-6)
+                .powf(1.0 / GAMMA as f64)
+    }
+
+    /// Sets the fluid densities from the initial pressure plus the hydrostatic pressure
+    /// ([`Fluid::add_hydrostatic_pressure`]).
+    fn initialise_wcsph(&mut self, parts: &mut Particles<D>) {
+        self.add_hydrostatic_pressure(parts);
+        for a in 0..parts.len() {
+            parts.rho[a] = if parts.kind[a] == Kind::Fluid {
+                self.tait_density(a, parts.p[a])
+            } else {
+                self.rho0[a]
+            };
+        }
+        self.initialised = true;
+    }
+
+    /// One WCSPH step of length `dt`.
+    pub(crate) fn step_wcsph(
+        &mut self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        dt: f64,
+    ) -> Result<serde_json::Value, SimError> {
+        if !self.initialised {
+            self.initialise_wcsph(parts);
+        }
+        let n = parts.len();
+        let kernel = pairs.kernel;
+        let mut p: Vec<f64> = (0..n)
+            .map(|a| {
+                if parts.kind[a] == Kind::Fluid {
+                    self.tait_pressure(a, parts.rho[a])
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        self.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+        let rho: Vec<f64> = (0..n)
+            .map(|a| {
+                if parts.kind[a].is_boundary() {
+                    self.tait_density(a, p[a])
+                } else {
+                    parts.rho[a]
+                }
+            })
+            .collect();
+        let rest_volume = self.rest_volumes(parts);
+        let (surface, near_surface) = self.free_surface(parts, pairs, &rest_volume);
+        let u_star = self.predictor(parts, pairs, dt);
+        let accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
+        let velocity: Vec<Vector<D>> = (0..n)
+            .map(|a| {
+                if parts.kind[a] == Kind::Fluid {
+                    u_star[a] + accel[a] * dt
+                } else {
+                    parts.v[a]
+                }
+            })
+            .collect();
+        // Continuity with the kicked velocity uⁿ⁺¹: with uⁿ the acoustic pair (ρ, u) would be
+        // integrated by forward Euler, which amplifies every pressure wave.
+        let two_delta_h_c0 = 2.0 * self.spec.density_diffusion * kernel.h() * self.sound_speed;
+        let c0_sq = self.sound_speed * self.sound_speed;
+        let rate: Vec<f64> = (0..n)
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return 0.0;
+                }
+                let (mut continuity, mut diffusion) = (0.0, 0.0);
+                pairs.for_each(a, |b, r_ab, r| {
+                    let kb = parts.kind[b];
+                    if kb == Kind::Fluid || kb.is_boundary() {
+                        let vb = if kb == Kind::Fluid {
+                            velocity[b]
+                        } else {
+                            Vector::<D>::zeros()
+                        };
+                        let v_b = parts.mass[b] / rho[b];
+                        continuity += v_b * (velocity[a] - vb).dot(&kernel.grad(&r_ab, r));
+                        if kb == Kind::Fluid && r > 0.0 {
+                            let hydrostatic = self.rho0[a] * self.gravity.dot(&r_ab) / c0_sq;
+                            diffusion += v_b
+                                * ((rho[a] - rho[b]) - hydrostatic)
+                                * kernel.laplacian_factor(r);
+                        }
+                    }
+                });
+                rho[a] * continuity / self.gradient_factor + two_delta_h_c0 * diffusion
+            })
+            .collect();
+        let correction = self.correction(parts, pairs, &rest_volume);
+        let report = self.finish(
+            parts,
+            pairs,
+            dt,
+            StepEnd {
+                volume: &rest_volume,
+                velocity,
+                surface,
+                near_surface,
+                correction: &correction,
+                positions: PositionUpdate::Forward,
+                iterations: 0,
+            },
+        )?;
+        for a in 0..n {
+            if parts.kind[a] == Kind::Fluid {
+                parts.rho[a] += dt * rate[a];
+                parts.p[a] = self.tait_pressure(a, parts.rho[a]);
+            } else {
+                parts.p[a] = p[a];
+            }
+        }
+        Ok(report)
+    }
+}
