@@ -3,7 +3,7 @@
 
 use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::{Scene, SceneError, Shape};
+use crate::scene::{Flow, Scene, SceneError, Shape};
 
 /// Particles closer than this fraction of dx count as overlapping.
 const OVERLAP_FRACTION: f64 = 0.5;
@@ -49,6 +49,12 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                 ));
             }
             parts.push(x, v0, mass, rho0, body.kind, mi as u16, bi as u16);
+            if let (Some(flow), Shape::Box { min, max }) = (&body.flow, &body.shape) {
+                let i = parts.len() - 1;
+                let (v, p) = flow_at::<D>(flow, min, max[0] - min[0], &x, rho0);
+                parts.v[i] = v;
+                parts.p[i] = p;
+            }
         }
         if parts.len() == before {
             return Err(SceneError::invalid(
@@ -63,6 +69,34 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
     }
     check_overlaps(scene, &parts, &dom)?;
     Ok(parts)
+}
+
+/// Velocity and pressure of `flow` at `x` over a box starting at `min` with period `length`.
+fn flow_at<const D: usize>(
+    flow: &Flow,
+    min: &[f64],
+    length: f64,
+    x: &Vector<D>,
+    rho: f64,
+) -> (Vector<D>, f64) {
+    match *flow {
+        Flow::TaylorGreen { speed } => {
+            let (u, v, p) = taylor_green(speed, length, 0.0, x[0] - min[0], x[1] - min[1], rho);
+            (Vector::<D>::from_fn(|k, _| [u, v][k.min(1)]), p)
+        }
+    }
+}
+
+/// The Taylor–Green vortex (Taylor & Green 1937): (u, v, p) at (x, y) for amplitude `u0`, period
+/// `length` and density `rho`, at the time t where `decay_bt` = b t, b = 8π²ν/L² (the velocity decays
+/// as e^{−bt}, the pressure as e^{−2bt}).
+pub fn taylor_green(u0: f64, length: f64, decay_bt: f64, x: f64, y: f64, rho: f64) -> (f64, f64, f64) {
+    let k = 2.0 * std::f64::consts::PI / length;
+    let e = (-decay_bt).exp();
+    let u = -u0 * e * (k * x).cos() * (k * y).sin();
+    let v = u0 * e * (k * x).sin() * (k * y).cos();
+    let p = -0.25 * rho * u0 * u0 * e * e * ((2.0 * k * x).cos() + (2.0 * k * y).cos());
+    (u, v, p)
 }
 
 /// Refuses particle pairs closer than half a spacing: overlapping bodies, or a body on top of

@@ -115,6 +115,9 @@ pub struct Scene {
     /// Thermal physics; absent = no temperature field.
     #[serde(default)]
     pub thermal: Option<toml::Table>,
+    /// Reference solution the accuracy of a run is measured against.
+    #[serde(default)]
+    pub reference: Option<ReferenceSpec>,
 }
 
 /// The simulation box.
@@ -180,6 +183,34 @@ pub struct Body {
     /// Initial velocity [m/s] (zero if absent).
     #[serde(default)]
     pub velocity: Option<Vec<f64>>,
+    /// Initial flow field over the body (replaces `velocity`).
+    #[serde(default)]
+    pub flow: Option<Flow>,
+}
+
+/// Initial flow fields with an analytic solution.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Flow {
+    /// 2-D Taylor–Green vortex over the body's box (period L = its x extent, from its lower corner):
+    /// u = −U cos(2πx/L) sin(2πy/L), v = U sin(2πx/L) cos(2πy/L),
+    /// p = −ρ U² (cos(4πx/L) + cos(4πy/L)) / 4 (Taylor & Green 1937).
+    TaylorGreen {
+        /// Velocity amplitude U [m/s].
+        speed: f64,
+    },
+}
+
+/// What a scene is measured against (`isph compare`, `isph converge`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// Still water: the floor pressure of the fluid against ρ g (H − Δx/2) at the end.
+    Hydrostatic,
+    /// Dam-break surge front against Martin & Moyce (1952): RMS of Z(T) for T ≤ 3.
+    DamBreakFront,
+    /// Velocity field against the analytic Taylor–Green decay at the end.
+    TaylorGreen,
 }
 
 /// Shapes that generate particle lattices (square/cubic lattice of spacing `dx`).
@@ -414,6 +445,22 @@ impl Scene {
             }
             if let Some(v) = &b.velocity {
                 vector(&key("velocity"), v, self.dim)?;
+            }
+            if let Some(Flow::TaylorGreen { speed }) = b.flow {
+                if !speed.is_finite() {
+                    return Err(SceneError::invalid(
+                        key("flow.speed"),
+                        speed,
+                        "must be finite",
+                    ));
+                }
+                if self.dim != 2 || !matches!(b.shape, Shape::Box { .. }) {
+                    return Err(SceneError::invalid(
+                        key("flow"),
+                        "taylor_green",
+                        "the Taylor–Green flow needs a 2-D scene and a body of shape `box`",
+                    ));
+                }
             }
             match &b.shape {
                 Shape::Box { min, max } | Shape::Container { min, max, .. } => {

@@ -22,9 +22,10 @@
 //!    is never pushed off it, and the loop raises its pressure without bound.)
 //! 2. predicted positions x* = xⁿ + Δt (u* + Δt a^p) and their summation density ρ* (walls fixed);
 //!    the density error e = (ρ* − ρⁿ)/ρ0 + (ρⁿ/ρ0 − 1): the change over the step plus the error the
-//!    step starts with, of which only compression counts for particles near the free surface
-//!    (their summation density is low because their support is cut, not because they are
-//!    rarefied — the same rule as the projection's density term);
+//!    step starts with (all of it: this is what homogenising the density means; with only the
+//!    share α = 0.05 of the PPE cases the tank's floor pressure falls 22 % short), of which only
+//!    compression counts for particles near the free surface (their summation density is low because their support is
+//!    cut, not because they are rarefied — the same rule as the projection's density term);
 //! 3. stop when mean and max of the complementarity error — |e| where p > 0, max(e, 0) where
 //!    p = 0 (a particle under pressure must sit at ρ0, one without may be rarefied) — are below
 //!    `density_tolerance` and `density_tolerance_max`, after at least one update, or at
@@ -75,10 +76,17 @@ impl<const D: usize> Fluid<D> {
         let correction = self.correction(parts, pairs, &volume);
         let stiffness = self.stiffness(parts, pairs, dt);
 
+        // p ≥ 0 is the free-surface condition; a box full of fluid (free_surface = false) may be
+        // in tension anywhere.
+        let floor = if self.spec.free_surface {
+            0.0
+        } else {
+            f64::NEG_INFINITY
+        };
         let mut p: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
-                    parts.p[a].max(0.0)
+                    parts.p[a].max(floor)
                 } else {
                     0.0
                 }
@@ -125,7 +133,7 @@ impl<const D: usize> Fluid<D> {
                 })
                 .collect();
             // Density error of the predicted state (module doc): the change over the step plus the
-            // deviation the step starts with — all of it inside, only compression near the surface.
+            // deviation the step starts with (only compression near the surface).
             let error: Vec<f64> = (0..n)
                 .map(|a| {
                     if parts.kind[a] != Kind::Fluid {
@@ -133,12 +141,8 @@ impl<const D: usize> Fluid<D> {
                     }
                     let start = parts.rho[a] / self.rho0[a] - 1.0;
                     let change = rho_star[a] / self.lattice_sum / self.rho0[a] - start - 1.0;
-                    change
-                        + if near_surface[a] {
-                            start.max(0.0)
-                        } else {
-                            start
-                        }
+                    let carried = if near_surface[a] { start.max(0.0) } else { start };
+                    change + carried
                 })
                 .collect();
             let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
@@ -146,7 +150,7 @@ impl<const D: usize> Fluid<D> {
                 if parts.kind[a] == Kind::Fluid {
                     // Complementarity: a particle under pressure must sit at ρ0; one at p = 0 may
                     // be rarefied (it is not held together).
-                    let e = if p[a] > 0.0 {
+                    let e = if p[a] > floor {
                         error[a].abs()
                     } else {
                         error[a].max(0.0)
@@ -165,7 +169,7 @@ impl<const D: usize> Fluid<D> {
             // p ← max(0, p + ω K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
             for a in 0..n {
                 if parts.kind[a] == Kind::Fluid {
-                    p[a] = (p[a] + omega * stiffness[a] * self.rho0[a] * error[a]).max(0.0);
+                    p[a] = (p[a] + omega * stiffness[a] * self.rho0[a] * error[a]).max(floor);
                 }
             }
             iterations += 1;

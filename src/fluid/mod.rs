@@ -116,6 +116,17 @@ pub enum GradientKind {
     Symmetric,
 }
 
+/// Velocity scale of the particle shift.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShiftingVelocity {
+    /// The particle's own speed |u_a| (Lind et al. 2012).
+    #[default]
+    Particle,
+    /// The largest fluid speed (Xu et al. 2009).
+    Max,
+}
+
 fn default_tolerance() -> f64 {
     1e-8
 }
@@ -177,6 +188,10 @@ pub struct FluidSpec {
     /// Weight α of the density-error term for `source = "mixed"`, in [0, 1].
     #[serde(default = "default_alpha")]
     pub alpha: f64,
+    /// Detect a free surface (p = 0 there). Off for flows that fill a closed or periodic box, where
+    /// a strongly stretched lattice (the stagnation points of a vortex) can pass for a surface.
+    #[serde(default = "default_true")]
+    pub free_surface: bool,
     /// Free surface where ∇·r falls below this fraction of its interior value (default 0.75 in 2-D,
     /// 0.8 in 3-D: Lee et al. 2008's 1.5 and 2.4).
     #[serde(default)]
@@ -195,6 +210,11 @@ pub struct FluidSpec {
     /// Shifting coefficient A in δr = −A h |u| Δt ∇C, in [0, 10].
     #[serde(default = "default_shifting_coefficient")]
     pub shifting_coefficient: f64,
+    /// Velocity in the shift's scale A h u Δt: `particle` (|u_a|, Lind et al. 2012) or `max` (the
+    /// largest fluid speed, as Xu et al. 2009): a stagnation point of a vortex flow has |u_a| → 0
+    /// but stretches the lattice fastest.
+    #[serde(default)]
+    pub shifting_velocity: ShiftingVelocity,
     /// Stop the run when a fluid speed exceeds this [m/s] (default 20 × the reference speed).
     #[serde(default)]
     pub velocity_bound: Option<f64>,
@@ -529,7 +549,11 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         volume: &[f64],
     ) -> (Vec<bool>, Vec<bool>) {
-        let surface = surface::detect(parts, pairs, volume, self.lattice_div_r, self.threshold);
+        let surface = if self.spec.free_surface {
+            surface::detect(parts, pairs, volume, self.lattice_div_r, self.threshold)
+        } else {
+            vec![false; parts.len()]
+        };
         let near_surface: Vec<bool> = (0..parts.len())
             .into_par_iter()
             .with_min_len(1024)
@@ -787,8 +811,13 @@ impl<const D: usize> Fluid<D> {
             .collect();
         let div_after = divergence(parts, pairs, end.volume, &v_new, Some(end.correction), 1.0);
         let shift = if self.spec.shifting {
+            let speed_floor = match self.spec.shifting_velocity {
+                ShiftingVelocity::Particle => 0.0,
+                ShiftingVelocity::Max => Self::max_speed(parts),
+            };
             shifting::displacements(
                 parts,
+                speed_floor,
                 pairs,
                 end.volume,
                 &end.near_surface,

@@ -14,10 +14,12 @@ const N: i32 = 4;
 /// Largest shift as a fraction of Δx.
 const CAP: f64 = 0.1;
 
-/// Shifts for the fluid particles (zero for other kinds).
+/// Shifts for the fluid particles (zero for other kinds); the velocity scale of a particle is
+/// max(|u_a|, `speed_floor`).
 #[allow(clippy::too_many_arguments)]
 pub fn displacements<const D: usize>(
     parts: &Particles<D>,
+    speed_floor: f64,
     pairs: &Pairs<D>,
     volume: &[f64],
     near_surface: &[bool],
@@ -43,7 +45,7 @@ pub fn displacements<const D: usize>(
                     grad_c += k.grad(&r_ab, r) * (volume[b] * (1.0 + R * ratio.powi(N)));
                 }
             });
-            let mut dr = grad_c * (-coefficient * h * parts.v[a].norm() * dt);
+            let mut dr = grad_c * (-coefficient * h * parts.v[a].norm().max(speed_floor) * dt);
             if near_surface[a] {
                 let g = grad_c.norm();
                 if g > 0.0 {
