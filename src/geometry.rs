@@ -90,7 +90,14 @@ fn flow_at<const D: usize>(
 /// The Taylor–Green vortex (Taylor & Green 1937): (u, v, p) at (x, y) for amplitude `u0`, period
 /// `length` and density `rho`, at the time t where `decay_bt` = b t, b = 8π²ν/L² (the velocity decays
 /// as e^{−bt}, the pressure as e^{−2bt}).
-pub fn taylor_green(u0: f64, length: f64, decay_bt: f64, x: f64, y: f64, rho: f64) -> (f64, f64, f64) {
+pub fn taylor_green(
+    u0: f64,
+    length: f64,
+    decay_bt: f64,
+    x: f64,
+    y: f64,
+    rho: f64,
+) -> (f64, f64, f64) {
     let k = 2.0 * std::f64::consts::PI / length;
     let e = (-decay_bt).exp();
     let u = -u0 * e * (k * x).cos() * (k * y).sin();

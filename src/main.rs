@@ -41,6 +41,10 @@ enum Cmd {
         /// Override a scene key, e.g. --set time.t_end=0.5 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Pressure scheme NAME[:options], e.g. ppe:pcg-ic0:1e-8, homogenise:1e-3, wcsph (applied
+        /// after --set).
+        #[arg(long)]
+        scheme: Option<String>,
     },
     /// Validate a scene: particle counts per body, memory estimate, time-step limits.
     Check {
@@ -84,6 +88,24 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run a scene with several pressure schemes and compare cost against accuracy.
+    Compare {
+        /// Scene file (TOML) with a [fluid] table (and a [reference] for the accuracy column).
+        scene: PathBuf,
+        /// Schemes, comma separated: ppe[:SOLVER[:TOL]], homogenise[:TOL], wcsph[:C0], options
+        /// also as key=value (e.g. "ppe:cholesky,ppe:pcg-ic0:1e-8,homogenise:1e-3,wcsph").
+        #[arg(long, value_delimiter = ',', required = true)]
+        schemes: Vec<String>,
+        /// Particle spacings, comma separated (default: the scene's).
+        #[arg(long, value_delimiter = ',')]
+        dx: Vec<f64>,
+        /// Override a scene key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory for compare.csv and compare.png.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Benchmarks (release build), each with its baseline from the same run.
     Bench {
         /// What to measure.
@@ -114,7 +136,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             .context("setting up the thread pool")?;
     }
     match cli.cmd {
-        Cmd::Run { scene, out, set } => run(&scene, out, &set, cli.quiet),
+        Cmd::Run {
+            scene,
+            out,
+            mut set,
+            scheme,
+        } => {
+            if let Some(s) = scheme {
+                set.extend(isph::study::compare::scheme_overrides(&s)?);
+            }
+            run(&scene, out, &set, cli.quiet)
+        }
         Cmd::Check { scene, set } => check(&scene, &set),
         Cmd::Info { file, scene } => info(&file, scene),
         Cmd::Export { file, vtk } => export(&file, &vtk),
@@ -125,6 +157,13 @@ fn dispatch(cli: Cli) -> Result<()> {
             set,
             out,
         } => validate(&case, scene, &dx, &set, &out),
+        Cmd::Compare {
+            scene,
+            schemes,
+            dx,
+            set,
+            out,
+        } => compare(&scene, &schemes, &dx, &set, &out),
         Cmd::Bench { what, max_exp } => bench(&what, max_exp),
     }
 }
@@ -373,6 +412,92 @@ fn project_path(rel: &str) -> PathBuf {
     } else {
         Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
     }
+}
+
+fn compare(
+    scene_path: &Path,
+    schemes: &[String],
+    dxs: &[f64],
+    set: &[String],
+    out: &Path,
+) -> Result<()> {
+    use isph::output::plot::{Scale, Series, Style, line_plot};
+    use isph::study::compare;
+    let base = load(scene_path, set)?;
+    anyhow::ensure!(
+        base.fluid.is_some(),
+        "scene {} has no [fluid] table: nothing to compare",
+        scene_path.display()
+    );
+    for s in schemes {
+        compare::scheme_overrides(s)?;
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let dxs: Vec<f64> = if dxs.is_empty() {
+        vec![base.dx]
+    } else {
+        dxs.to_vec()
+    };
+    let validation = project_path("validation");
+    let mut rows = Vec::new();
+    for &dx in &dxs {
+        let mut scene = base.clone();
+        scene.dx = dx;
+        scene.validate()?;
+        for s in schemes {
+            eprintln!("{s} at dx = {dx:.4e} m ...");
+            let row = match scene.dim {
+                2 => compare::run_scheme::<2>(&scene, s, &validation, &stop)?,
+                _ => compare::run_scheme::<3>(&scene, s, &validation, &stop)?,
+            };
+            if let Some(why) = &row.stopped {
+                eprintln!("  stopped early: {why}");
+            }
+            rows.push(row);
+        }
+    }
+    std::fs::write(out.join("compare.csv"), compare::csv(&rows))?;
+    print!("{}", compare::markdown(&rows));
+    let series: Vec<Series> = rows
+        .iter()
+        .filter_map(|r| {
+            let m = r.accuracy.as_ref()?;
+            (m.value.is_finite() && m.value > 0.0).then(|| Series {
+                name: format!("{} (dx {:.3e})", r.scheme, r.dx),
+                points: vec![(r.wall_s, m.value)],
+                style: Style::Points,
+            })
+        })
+        .collect();
+    if let Some(metric) = rows
+        .iter()
+        .find_map(|r| r.accuracy.as_ref().map(|m| m.metric))
+    {
+        let png = out.join("compare.png");
+        line_plot(
+            &png,
+            &format!(
+                "{}: accuracy against cost",
+                base.name.as_deref().unwrap_or("scene")
+            ),
+            "wall time [s]",
+            metric,
+            &series,
+            Scale::LogLog,
+        )
+        .map_err(anyhow::Error::msg)?;
+        println!("plot: {}", png.display());
+    } else {
+        println!("(the scene has no [reference]: no accuracy column, no plot)");
+    }
+    println!("table: {}", out.join("compare.csv").display());
+    Ok(())
 }
 
 fn validate(

@@ -112,3 +112,55 @@ fn validate_dam_break_writes_csv_png_and_rms() {
             .exists()
     );
 }
+
+#[test]
+fn compare_writes_the_table_csv_and_plot_and_refuses_unknown_schemes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let (ok, table, err) = isph(&[
+        "compare",
+        "cases/tank_2d.toml",
+        "--quiet",
+        "--set",
+        "time.t_end=0.02",
+        "--schemes",
+        "ppe:cholesky,ppe:pcg-jacobi:1e-6,homogenise:1e-3,wcsph",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    for s in [
+        "| ppe:cholesky (ppe:cholesky)",
+        "| ppe:pcg-jacobi:1e-6 (ppe:pcg-jacobi(1e-6))",
+        "| homogenise:1e-3 (homogenise:0.001)",
+        "| wcsph (wcsph:c0=",
+        "floor pressure error",
+    ] {
+        assert!(table.contains(s), "table lacks {s:?}:\n{table}");
+    }
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(out.join("compare.png").exists());
+    let (ok, _, err) = isph(&[
+        "compare",
+        "cases/tank_2d.toml",
+        "--schemes",
+        "sph",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("ppe, homogenise, wcsph"), "{err}");
+    // `isph run --scheme` takes the same spelling.
+    let (ok, _, err) = isph(&[
+        "run",
+        "cases/tank_2d.toml",
+        "--quiet",
+        "--scheme",
+        "wcsph:30",
+        "--set",
+        "time.max_steps=3",
+        "--out",
+        dir.path().join("w.mcap").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+}

@@ -141,7 +141,11 @@ impl<const D: usize> Fluid<D> {
                     }
                     let start = parts.rho[a] / self.rho0[a] - 1.0;
                     let change = rho_star[a] / self.lattice_sum / self.rho0[a] - start - 1.0;
-                    let carried = if near_surface[a] { start.max(0.0) } else { start };
+                    let carried = if near_surface[a] {
+                        start.max(0.0)
+                    } else {
+                        start
+                    };
                     change + carried
                 })
                 .collect();

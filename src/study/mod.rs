@@ -1,6 +1,8 @@
-//! Studies: validation against reference data (and, in later issues, scheme comparisons and
-//! convergence). Each study runs scenes through the library and returns numbers; the CLI prints
-//! them and writes the CSV and PNG files.
+//! Studies: validation against reference data, scheme comparisons (cost against accuracy). Each
+//! study runs scenes through the library and returns numbers; the CLI prints them and writes the
+//! CSV and PNG files.
 
+pub mod accuracy;
+pub mod compare;
 pub mod reference;
 pub mod validate;

@@ -32,7 +32,7 @@ pub struct DamBreakRun {
 }
 
 /// Column width a [m]: the x extent of the scene's fluid body.
-fn column_width(scene: &Scene) -> Result<f64, String> {
+pub fn column_width(scene: &Scene) -> Result<f64, String> {
     scene
         .bodies
         .iter()
@@ -62,19 +62,7 @@ pub fn dam_break(
     let dx = scene.dx;
     let start = Instant::now();
     let mut sim = Simulation::<2>::new(scene)?;
-    let front_of = |sim: &Simulation<2>| -> f64 {
-        let p = &sim.particles;
-        let floor = (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Wall)
-            .map(|i| p.x[i][1])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .min(0.0);
-        let x = (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Fluid && p.x[i][1] < floor + 2.0 * dx)
-            .map(|i| p.x[i][0])
-            .fold(f64::NEG_INFINITY, f64::max);
-        (x + 0.5 * dx) / a
-    };
+    let front_of = |sim: &Simulation<2>| front(sim, a);
     let fluid_particles = sim.particles.count_by_kind()[Kind::Fluid as usize];
     let mut front = vec![(0.0, front_of(&sim))];
     let mut stopped = None;
@@ -108,6 +96,22 @@ pub fn dam_break(
         wall_s: start.elapsed().as_secs_f64(),
         stopped,
     })
+}
+
+/// Z = x_front / a: the largest x of fluid particles within 2 Δx of the floor, plus Δx/2.
+pub fn front(sim: &Simulation<2>, a: f64) -> f64 {
+    let p = &sim.particles;
+    let dx = sim.scene.dx;
+    let floor = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Wall)
+        .map(|i| p.x[i][1])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .min(0.0);
+    let x = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid && p.x[i][1] < floor + 2.0 * dx)
+        .map(|i| p.x[i][0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    (x + 0.5 * dx) / a
 }
 
 /// Reads the Martin & Moyce reference files from `dir`.
