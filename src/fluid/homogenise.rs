@@ -40,7 +40,7 @@
 //! **Stiffness.** K_a = S f ρ0² / (Δt² m_a² (|Σ_b ∇W_ab|² + Σ_b∈fluid |∇W_ab|²)) is the inverse of
 //! ∂ρ*_a/∂p_a for the operators used here (S the lattice kernel sum that normalises ρ, f the lattice
 //! gradient factor); it is PCISPH's δ (their eq. 8) written per particle. The denominator is held
-//! at no less than half its ideal-lattice value, so a particle with few neighbours is not given an
+//! at no less than its ideal-lattice value, so a particle with few neighbours is not given an
 //! unbounded stiffness.
 
 use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem};
