@@ -43,7 +43,7 @@
 //! at no less than its ideal-lattice value, so a particle with few neighbours is not given an
 //! unbounded stiffness.
 
-use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem};
+use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem, kick};
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use crate::sim::SimError;
@@ -179,15 +179,7 @@ impl<const D: usize> Fluid<D> {
             iterations += 1;
         }
         parts.p.copy_from_slice(&p);
-        let velocity: Vec<Vector<D>> = (0..n)
-            .map(|a| {
-                if parts.kind[a] == Kind::Fluid {
-                    u_star[a] + accel[a] * dt
-                } else {
-                    parts.v[a]
-                }
-            })
-            .collect();
+        let velocity = kick(parts, &u_star, &accel, dt);
         let mut report = self.finish(
             parts,
             pairs,

@@ -876,6 +876,24 @@ impl<const D: usize> Fluid<D> {
     }
 }
 
+/// uⁿ⁺¹ = u* + Δt a^p for fluid particles; the others keep their velocity.
+pub(crate) fn kick<const D: usize>(
+    parts: &Particles<D>,
+    u_star: &[Vector<D>],
+    accel: &[Vector<D>],
+    dt: f64,
+) -> Vec<Vector<D>> {
+    (0..parts.len())
+        .map(|a| {
+            if parts.kind[a] == Kind::Fluid {
+                u_star[a] + accel[a] * dt
+            } else {
+                parts.v[a]
+            }
+        })
+        .collect()
+}
+
 /// Fluid particles and the boundaries (walls, solids) that bound them.
 pub(crate) fn in_fluid_problem<const D: usize>(parts: &Particles<D>, b: usize) -> bool {
     parts.kind[b] == Kind::Fluid || parts.kind[b].is_boundary()

@@ -2,9 +2,9 @@
 //! the pressure Poisson equation of [`super::ppe`] solved by the scene's linear solver, corrector
 //! u = u* − Δt ∇p/ρ0, positions x += Δt (uⁿ + uⁿ⁺¹)/2, shifting.
 
-use super::{Fluid, GradientKind, PositionUpdate, StepEnd, divergence, ppe};
+use super::{Fluid, GradientKind, PositionUpdate, StepEnd, divergence, kick, ppe};
 use crate::operators::Pairs;
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::Particles;
 use crate::sim::SimError;
 use std::time::Instant;
 
@@ -102,15 +102,7 @@ impl<const D: usize> Fluid<D> {
                     .collect()
             }
         };
-        let velocity: Vec<Vector<D>> = (0..n)
-            .map(|a| {
-                if parts.kind[a] == Kind::Fluid {
-                    u_star[a] + accel[a] * dt
-                } else {
-                    parts.v[a]
-                }
-            })
-            .collect();
+        let velocity = kick(parts, &u_star, &accel, dt);
         let mut report = self.finish(
             parts,
             pairs,

@@ -17,7 +17,7 @@
 //! scene's flow field) plus the hydrostatic pressure below the top of each fluid body, so that still
 //! water starts in equilibrium instead of in free fall.
 
-use super::{Fluid, PositionUpdate, StepEnd};
+use super::{Fluid, PositionUpdate, StepEnd, kick};
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use crate::sim::SimError;
@@ -94,15 +94,7 @@ impl<const D: usize> Fluid<D> {
         let (surface, near_surface) = self.free_surface(parts, pairs, &rest_volume);
         let u_star = self.predictor(parts, pairs, dt);
         let accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
-        let velocity: Vec<Vector<D>> = (0..n)
-            .map(|a| {
-                if parts.kind[a] == Kind::Fluid {
-                    u_star[a] + accel[a] * dt
-                } else {
-                    parts.v[a]
-                }
-            })
-            .collect();
+        let velocity = kick(parts, &u_star, &accel, dt);
         // Continuity with the kicked velocity uⁿ⁺¹: with uⁿ the acoustic pair (ρ, u) would be
         // integrated by forward Euler, which amplifies every pressure wave.
         let two_delta_h_c0 = 2.0 * self.spec.density_diffusion * kernel.h() * self.sound_speed;
