@@ -73,12 +73,22 @@ enum Cmd {
     /// Validation cases against reference data.
     Validate {
         /// Which case.
-        #[arg(value_parser = ["dam-break", "column-collapse"])]
+        #[arg(value_parser = ["dam-break", "column-collapse", "still-water", "lobovsky"])]
         case: String,
-        /// Scene file (default: cases/dam_break_2d.toml or cases/column_collapse_2d.toml).
+        /// Scene file (default: cases/dam_break_2d.toml, cases/column_collapse_2d.toml,
+        /// cases/dam_break_lobovsky_2d.toml; still water runs cases/tank_2d.toml and
+        /// cases/tank_3d.toml unless a scene is given).
         #[arg(long)]
         scene: Option<PathBuf>,
-        /// Particle spacings to run, comma separated (dam break; default: the scene's dx and dx/2).
+        /// Pressure schemes, comma separated, as for `compare` (still water, lobovsky; default
+        /// ppe,homogenise,wcsph).
+        #[arg(long = "scheme", value_delimiter = ',')]
+        schemes: Vec<String>,
+        /// Simulated time [s] (still water; default 20).
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// Particle spacings to run, comma separated (dam break; default: the scene's dx, dx/2 and
+        /// dx/4).
         #[arg(long, value_delimiter = ',')]
         dx: Vec<f64>,
         /// Column aspect ratios H/L_i to run, comma separated (column collapse; default
@@ -182,10 +192,14 @@ fn dispatch(cli: Cli) -> Result<()> {
             dx,
             aspect,
             realisations,
+            schemes,
+            t_end,
             set,
             out,
         } => match case.as_str() {
             "column-collapse" => column_collapse(scene, &aspect, realisations, &set, &out),
+            "still-water" => still_water(scene, &schemes, t_end.unwrap_or(20.0), &set, &out),
+            "lobovsky" => lobovsky(scene, &schemes, &set, &out),
             _ => validate(&case, scene, &dx, &set, &out),
         },
         Cmd::Compare {
@@ -640,7 +654,7 @@ fn validate(
     let refs = validate::martin_moyce_references(&project_path("validation"))
         .map_err(anyhow::Error::msg)?;
     let dxs: Vec<f64> = if dxs.is_empty() {
-        vec![base.dx, base.dx / 2.0]
+        vec![base.dx, base.dx / 2.0, base.dx / 4.0]
     } else {
         dxs.to_vec()
     };
@@ -693,13 +707,21 @@ fn validate(
     )
     .map_err(anyhow::Error::msg)?;
     println!(
-        "| dx [m] | fluid particles | steps | wall [s] | RMS ΔZ (T ≤ 3) vs {} | vs {} | file |",
+        "| dx [m] | fluid particles | steps | wall [s] | RMS ΔZ (T ≤ 3) vs {} | vs {} | vs the previous dx | file |",
         refs[0].name, refs[1].name
     );
-    println!("|---|---|---|---|---|---|---|");
-    for (name, r) in &rows {
+    println!("|---|---|---|---|---|---|---|---|");
+    for (k, (name, r)) in rows.iter().enumerate() {
+        // The coarser run's front at the finer run's steps (both tracked after every step).
+        let successive = if k == 0 {
+            "—".to_string()
+        } else {
+            let (d, _) =
+                isph::study::reference::rms_difference(&rows[k - 1].1.front, &r.front, 3.0);
+            format!("{d:.3}")
+        };
         println!(
-            "| {:.4e} | {} | {} | {:.1} | {:.3} ({} pts) | {:.3} ({} pts) | {name}{} |",
+            "| {:.4e} | {} | {} | {:.1} | {:.3} ({} pts) | {:.3} ({} pts) | {successive} | {name}{} |",
             r.dx,
             r.fluid_particles,
             r.steps,
@@ -715,6 +737,272 @@ fn validate(
         );
     }
     println!("plot: {}", png.display());
+    Ok(())
+}
+
+/// `isph validate still-water`: tanks at rest under each scheme, CSV, PNG and a table.
+fn still_water(
+    scene: Option<PathBuf>,
+    schemes: &[String],
+    t_end: f64,
+    set: &[String],
+    out: &Path,
+) -> Result<()> {
+    use isph::output::plot::{Scale, Series, Style, line_plot};
+    use isph::study::still_water::{StillWaterRun, still_water};
+    let scenes = match scene {
+        Some(s) => vec![s],
+        None => vec![
+            project_path("cases/tank_2d.toml"),
+            project_path("cases/tank_3d.toml"),
+        ],
+    };
+    let schemes = schemes_or_all(schemes);
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let stop = AtomicBool::new(false);
+    let mut csv = String::from(
+        "scene,scheme,t,kinetic_energy,vmax_over_sqrt_gH,floor_error,wall_gap_over_dx\n",
+    );
+    let mut series = Vec::new();
+    let mut rows: Vec<(String, StillWaterRun)> = Vec::new();
+    for path in &scenes {
+        for scheme in &schemes {
+            let mut overrides = set.to_vec();
+            overrides.push(format!("time.t_end={t_end}"));
+            overrides.extend(isph::study::compare::scheme_overrides(scheme)?);
+            let scene = load(path, &overrides)?;
+            let name = scene
+                .name
+                .clone()
+                .unwrap_or_else(|| path.display().to_string());
+            eprintln!("still water: {name}, {scheme}, {t_end} s ...");
+            let interval = (t_end / 400.0).max(scene.time.output_interval.min(0.05));
+            let run = match scene.dim {
+                2 => still_water::<2>(scene, interval, &stop)?,
+                _ => still_water::<3>(scene, interval, &stop)?,
+            };
+            for s in &run.samples {
+                csv.push_str(&format!(
+                    "{name},{},{:.6},{:.6e},{:.6e},{:.6e},{:.4}\n",
+                    run.scheme, s.t, s.kinetic_energy, s.speed_ratio, s.floor_error, s.wall_gap
+                ));
+            }
+            series.push(Series {
+                name: format!("{name} {}", run.scheme),
+                points: run
+                    .samples
+                    .iter()
+                    .map(|s| (s.t, s.speed_ratio.max(1e-12).log10()))
+                    .collect(),
+                style: Style::Line,
+            });
+            rows.push((name, run));
+        }
+    }
+    std::fs::write(out.join("still_water.csv"), &csv)?;
+    let png = out.join("still_water.png");
+    line_plot(
+        &png,
+        "Still water: largest speed",
+        "t [s]",
+        "log10(v_max / (gH)^1/2)",
+        &series,
+        Scale::Linear,
+    )
+    .map_err(anyhow::Error::msg)?;
+    println!(
+        "| scene | scheme | fluid particles | t reached [s] | steps | wall [s] | v_max/√(gH) at end | peak | KE at end [J] | floor error at end | smallest wall gap / Δx |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, r) in &rows {
+        let last = r.last();
+        let gap = r
+            .samples
+            .iter()
+            .map(|s| s.wall_gap)
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "| {name} | {} | {} | {:.3} | {} | {:.1} | {:.2e} | {:.2e} | {:.3e} | {:+.3} % | {:.3} |{}",
+            r.scheme,
+            r.fluid_particles,
+            last.t,
+            r.steps,
+            r.wall_s,
+            last.speed_ratio,
+            r.peak_speed_ratio,
+            last.kinetic_energy,
+            100.0 * last.floor_error,
+            gap,
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    println!(
+        "csv: {}, plot: {}",
+        out.join("still_water.csv").display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// The schemes a study runs: the given ones, or all three.
+fn schemes_or_all(schemes: &[String]) -> Vec<String> {
+    if schemes.is_empty() {
+        ["ppe", "homogenise", "wcsph"].map(String::from).to_vec()
+    } else {
+        schemes.to_vec()
+    }
+}
+
+/// `isph validate lobovsky`: water levels and wall pressures against Lobovsky et al. 2014.
+fn lobovsky(scene: Option<PathBuf>, schemes: &[String], set: &[String], out: &Path) -> Result<()> {
+    use isph::output::plot::{Scale, Series, Style, line_plot};
+    use isph::study::lobovsky::{
+        FIRST_IMPACT_BEFORE, LEVEL_PROBES, PRESSURE_SENSORS, level_rms, lobovsky, peak, references,
+    };
+    let scene_path = scene.unwrap_or_else(|| project_path("cases/dam_break_lobovsky_2d.toml"));
+    let (level_refs, pressure_refs) =
+        references(&project_path("validation/lobovsky2014")).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let stop = AtomicBool::new(false);
+    let mut runs = Vec::new();
+    for scheme in schemes_or_all(schemes) {
+        let mut overrides = set.to_vec();
+        overrides.extend(isph::study::compare::scheme_overrides(&scheme)?);
+        let scene = load(&scene_path, &overrides)?;
+        anyhow::ensure!(scene.dim == 2, "the Lobovsky case is 2-D");
+        eprintln!("lobovsky: {scheme} ...");
+        let run = lobovsky(scene, &stop)?;
+        let tag = run.scheme.replace([':', '='], "_");
+        let mut csv = String::from("t_sqrt_g_over_H");
+        for (n, _) in LEVEL_PROBES {
+            csv.push_str(&format!(",{n}_h_over_H"));
+        }
+        for (n, _) in PRESSURE_SENSORS {
+            csv.push_str(&format!(",{n}_p_over_rho_g_H"));
+        }
+        csv.push('\n');
+        for k in 0..run.levels[0].len() {
+            csv.push_str(&format!("{:.6}", run.levels[0][k].0));
+            for l in &run.levels {
+                csv.push_str(&format!(",{:.6}", l[k].1));
+            }
+            for p in &run.pressures {
+                csv.push_str(&format!(",{:.6}", p[k].1));
+            }
+            csv.push('\n');
+        }
+        std::fs::write(out.join(format!("lobovsky_{tag}.csv")), &csv)?;
+        runs.push(run);
+    }
+    let plot = |file: String,
+                title: String,
+                y: &str,
+                refs: &[isph::study::reference::Reference],
+                sims: Vec<(String, Vec<(f64, f64)>)>|
+     -> Result<()> {
+        let mut series: Vec<Series> = refs
+            .iter()
+            .map(|r| Series {
+                name: format!("Lobovsky et al. 2014 ({})", r.name),
+                points: r.points.iter().copied().filter(|p| p.0 <= 8.0).collect(),
+                style: Style::Points,
+            })
+            .collect();
+        series.extend(sims.into_iter().map(|(name, points)| Series {
+            name,
+            points,
+            style: Style::Line,
+        }));
+        line_plot(
+            &out.join(file),
+            &title,
+            "t (g/H)^1/2",
+            y,
+            &series,
+            Scale::Linear,
+        )
+        .map_err(anyhow::Error::msg)
+    };
+    for (k, m) in level_refs.iter().enumerate() {
+        let sims = runs
+            .iter()
+            .map(|r| (r.scheme.clone(), r.levels[k].clone()))
+            .collect();
+        plot(
+            format!("level_{}.png", m.name),
+            format!("Water level at {}", m.name),
+            "h / H",
+            &m.references,
+            sims,
+        )?;
+    }
+    for (k, m) in pressure_refs.iter().enumerate() {
+        let sims = runs
+            .iter()
+            .map(|r| (r.scheme.clone(), r.pressures[k].clone()))
+            .collect();
+        plot(
+            format!("pressure_{}.png", m.name),
+            format!(
+                "Wall pressure at {} ({} mm)",
+                m.name,
+                PRESSURE_SENSORS[k].1 * 1e3
+            ),
+            "p / (rho g H)",
+            &m.references,
+            sims,
+        )?;
+    }
+    print!("| scheme | steps | wall [s] |");
+    for m in &level_refs {
+        print!(" RMS h/H {} |", m.name);
+    }
+    for m in &pressure_refs {
+        print!(" first peak {} (t*) |", m.name);
+    }
+    println!();
+    println!(
+        "|---|---|---|{}",
+        "---|".repeat(level_refs.len() + pressure_refs.len())
+    );
+    let show =
+        |p: Option<(f64, f64)>| p.map_or("—".to_string(), |(t, v)| format!("{v:.2} ({t:.2})"));
+    print!("| Lobovsky et al. 2014 | | |");
+    for _ in &level_refs {
+        print!(" |");
+    }
+    for m in &pressure_refs {
+        print!(
+            " {} |",
+            show(peak(&m.references[0].points, FIRST_IMPACT_BEFORE))
+        );
+    }
+    println!();
+    for r in &runs {
+        print!("| {} | {} | {:.1} |", r.scheme, r.steps, r.wall_s);
+        for (k, m) in level_refs.iter().enumerate() {
+            let rms: Vec<String> = m
+                .references
+                .iter()
+                .map(|f| format!("{:.3}", level_rms(&r.levels[k], f, 8.0)))
+                .collect();
+            print!(" {} |", rms.join(" / "));
+        }
+        for p in &r.pressures {
+            print!(" {} |", show(peak(p, FIRST_IMPACT_BEFORE)));
+        }
+        println!(
+            "{}",
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    println!("files: {}", out.display());
     Ok(())
 }
 

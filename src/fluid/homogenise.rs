@@ -71,7 +71,7 @@ impl<const D: usize> Fluid<D> {
         }
         self.summation_density(parts, pairs);
         let volume = self.rest_volumes(parts);
-        let (surface, near_surface) = self.free_surface(parts, pairs, &volume);
+        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
         let u_star = self.predictor(parts, pairs, dt);
         let correction = self.correction(parts, pairs, &volume);
         let stiffness = self.stiffness(parts, pairs, dt);
@@ -189,6 +189,7 @@ impl<const D: usize> Fluid<D> {
                 velocity,
                 surface,
                 near_surface,
+                normal,
                 correction: &correction,
                 positions: PositionUpdate::Forward,
                 iterations,

@@ -386,6 +386,8 @@ pub(crate) struct StepEnd<'a, const D: usize> {
     /// Free-surface flags and free-surface particles with their neighbours.
     pub surface: Vec<bool>,
     pub near_surface: Vec<bool>,
+    /// Outward surface normals of the near-surface particles ([`surface::normals`]).
+    pub normal: Vec<Vector<D>>,
     /// Kernel-gradient correction (for the ∇·u diagnostic).
     pub correction: &'a [Correction<D>],
     /// Position update rule.
@@ -546,13 +548,15 @@ impl<const D: usize> Fluid<D> {
             .collect()
     }
 
-    /// Free-surface flags, and the flags of surface particles together with their neighbours.
+    /// Free-surface flags, the flags of surface particles together with their neighbours, and the
+    /// outward surface normals of the latter.
+    #[allow(clippy::type_complexity)]
     fn free_surface(
         &self,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
         volume: &[f64],
-    ) -> (Vec<bool>, Vec<bool>) {
+    ) -> (Vec<bool>, Vec<bool>, Vec<Vector<D>>) {
         let mut surface = if self.spec.free_surface {
             surface::detect(parts, pairs, volume, self.lattice_div_r, self.threshold)
         } else {
@@ -574,7 +578,8 @@ impl<const D: usize> Fluid<D> {
             .with_min_len(1024)
             .map(|a| surface[a] || pairs.nl.of(a).iter().any(|&b| surface[b as usize]))
             .collect();
-        (surface, near_surface)
+        let normal = surface::normals(parts, pairs, volume, &near_surface);
+        (surface, near_surface, normal)
     }
 
     /// Kernel-gradient correction over fluid and boundary neighbours.
@@ -835,13 +840,20 @@ impl<const D: usize> Fluid<D> {
                 speed_floor,
                 pairs,
                 end.volume,
-                &end.near_surface,
+                &end.surface,
+                &end.normal,
                 self.spec.shifting_coefficient,
                 self.dx,
                 dt,
             )
         } else {
             vec![Vector::<D>::zeros(); n]
+        };
+        // The velocity a shifted particle carries to its new place (the drift uses the unshifted one).
+        let v_carried = if self.spec.shifting {
+            shifting::taylor_velocity(parts, pairs, end.volume, end.correction, &v_new, &shift)
+        } else {
+            v_new.clone()
         };
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
@@ -850,7 +862,7 @@ impl<const D: usize> Fluid<D> {
                     PositionUpdate::Forward => v_new[a] * dt,
                 };
                 parts.x[a] += drift + shift[a];
-                parts.v[a] = v_new[a];
+                parts.v[a] = v_carried[a];
             }
         }
         let (mut max_rho, mut sum_rho, mut max_div, mut sum_div, mut count) =

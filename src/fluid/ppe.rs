@@ -15,6 +15,9 @@
 //!   the Neumann condition ∂p/∂n = ρ0 g·n of a fixed wall (Adami et al. 2012's extrapolation, written
 //!   implicitly so the matrix stays symmetric).
 //!
+//! Rows next to the free surface also see ghosts of the fluid reflected across the local surface
+//! plane at p = −p_image ([`surface_planes`]), which stand for the air the support is missing.
+//!
 //! A connected group of unknowns that touches no Dirichlet particle (a closed box full of fluid)
 //! makes the matrix singular; its highest particle is pinned to p = 0, which fixes the free constant.
 
@@ -56,8 +59,8 @@ pub struct PpeInput<'a, const D: usize> {
     pub volume: &'a [f64],
     /// Free-surface flags.
     pub surface: &'a [bool],
-    /// Free-surface particles and their neighbours.
-    pub near_surface: &'a [bool],
+    /// Outward unit surface normals ([`super::surface::normals`]; zero away from the surface).
+    pub normal: &'a [Vector<D>],
     /// ∇·u* per particle.
     pub div_u: &'a [f64],
     /// ρ0 per particle.
@@ -107,6 +110,30 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         }
     }
     let pinned = pin_floating_groups(parts, inp.pairs, &mut role, &particle_of);
+    let planes = surface_planes(inp, &role);
+    let laplacian = |r: f64| kernel.laplacian_factor(r) / inp.laplacian_factor;
+    // Weight of the ghost of particle c in the row of particle a: reflected across a's plane,
+    // K = −2 V_a V_c F(|x_a − x_c'|), zero when c lies beyond the plane or its ghost outside the
+    // support. `d` is x_c − x_a. A particle within a quarter spacing of the plane lies on it: it is
+    // its own image (a free-surface particle at p = 0), and a ghost beside it would count it twice.
+    let ghost = |a: usize, c: usize, d: Vector<D>| -> f64 {
+        let Some((q, n)) = planes[a] else {
+            return 0.0;
+        };
+        if parts.kind[c] != Kind::Fluid {
+            return 0.0;
+        }
+        let height = (d - q).dot(&n);
+        let spacing = inp.volume[c].powf(1.0 / D as f64);
+        if height > -0.25 * spacing {
+            return 0.0;
+        }
+        let r = (d - n * (2.0 * height)).norm();
+        if r >= kernel.support() {
+            return 0.0;
+        }
+        -2.0 * inp.volume[a] * inp.volume[c] * laplacian(r)
+    };
     let rows: Vec<(Vec<(usize, f64)>, f64)> = particle_of
         .par_iter()
         .with_min_len(256)
@@ -116,26 +143,28 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 return (vec![], 0.0);
             };
             let mut entries: Vec<(usize, f64)> = Vec::with_capacity(inp.pairs.nl.of(a).len() + 1);
-            let mut diag = 0.0;
+            // The particle's own ghost, at p = −p_a, enters the diagonal twice.
+            let mut diag = 2.0 * ghost(a, a, Vector::<D>::zeros());
             let mut wall_rhs = 0.0;
             inp.pairs.for_each(a, |b, r_ab, r| {
                 if role[b] == Role::Outside || r == 0.0 {
                     return;
                 }
                 // K_ab = −2 V_a V_b F_ab (Morris et al. 1997, eq. 10, row scaled by V_a).
-                let k_ab = -2.0 * inp.volume[a] * inp.volume[b] * kernel.laplacian_factor(r)
-                    / inp.laplacian_factor;
+                let k_ab = -2.0 * inp.volume[a] * inp.volume[b] * laplacian(r);
                 diag += k_ab;
+                // The air beyond the free surface: the ghost of each fluid particle b reflected
+                // across the local surface plane, at p = −p_b, adds G (p_a + p_b). Between two rows
+                // the weight is the mean of the two reflections (equal when the planes coincide),
+                // so the matrix stays symmetric; it stays diagonally dominant, hence SPD.
+                let mine = ghost(a, b, -r_ab);
+                let g_ab = match role[b] {
+                    Role::Unknown(_) => 0.5 * (mine + ghost(b, a, r_ab)),
+                    _ => mine,
+                };
+                diag += g_ab;
                 if let Role::Unknown(ib) = role[b] {
-                    entries.push((ib, -k_ab));
-                } else if parts.kind[b] == Kind::Fluid {
-                    // Free-surface neighbour: the air beyond it is missing from the sum. A mirror ghost
-                    // at x_b + r_ba with p = −p_a (Shao & Lo 2003's mirror, p linear through p_b = 0)
-                    // restores the missing term; it adds to the diagonal only, so A stays SPD.
-                    let k_ghost =
-                        -2.0 * inp.volume[a] * inp.volume[b] * kernel.laplacian_factor(2.0 * r)
-                            / inp.laplacian_factor;
-                    diag += 2.0 * k_ghost;
+                    entries.push((ib, g_ab - k_ab));
                 }
                 wall_rhs += k_ab * inp.rho0[a] * inp.gravity.dot(&r_ab);
             });
@@ -188,6 +217,70 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         particle_of,
         pinned,
     }
+}
+
+/// The local free-surface plane of each fluid unknown with free-surface neighbours, as (q, n): q the
+/// offset from the particle to the kernel-weighted centroid of those neighbours, n the unit normal
+/// of the plane fitted through them (the direction of least weighted variance of their positions),
+/// turned to point out of the fluid as their surface normals do. Where the neighbours spread over
+/// less than a quarter spacing (standard deviation) in some direction of the plane (one surface particle in 2-D, a line of
+/// them in 3-D) they fix no plane and n is the weighted mean of their normals. Ghosts reflected
+/// across this plane stand for the missing air (methods.md §2.3): with p = 0 on the plane and
+/// p_ghost = −p_image, a pressure linear in the depth continues linearly, so the Brookshaw
+/// Laplacian of a hydrostatic field is exact in every row next to a flat surface — in the
+/// corners too, where the walls above the water tilt the colour-gradient normal. Mirrors through
+/// each surface neighbour are not exact: they leave air sites in the second row's support empty.
+#[allow(clippy::type_complexity)]
+fn surface_planes<const D: usize>(
+    inp: &PpeInput<D>,
+    role: &[Role],
+) -> Vec<Option<(Vector<D>, Vector<D>)>> {
+    let parts = inp.parts;
+    let kernel = inp.pairs.kernel;
+    (0..parts.len())
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|a| {
+            if parts.kind[a] != Kind::Fluid || !matches!(role[a], Role::Unknown(_)) {
+                return None;
+            }
+            let (mut q, mut n, mut w_sum) = (Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0);
+            let mut second = nalgebra::SMatrix::<f64, D, D>::zeros();
+            inp.pairs.for_each(a, |b, r_ab, r| {
+                if inp.surface[b] && parts.kind[b] == Kind::Fluid {
+                    let w = kernel.w(r);
+                    q -= r_ab * w;
+                    second += r_ab * r_ab.transpose() * w;
+                    n += inp.normal[b] * w;
+                    w_sum += w;
+                }
+            });
+            let len = n.norm();
+            if w_sum == 0.0 || len == 0.0 {
+                return None;
+            }
+            let (q, mean_normal) = (q / w_sum, n / len);
+            let covariance = second / w_sum - q * q.transpose();
+            // (Dynamic size: nalgebra's eigen-decomposition is not generic over a const D.)
+            let eigen =
+                nalgebra::DMatrix::from_fn(D, D, |i, j| covariance[(i, j)]).symmetric_eigen();
+            let mut order: Vec<usize> = (0..D).collect();
+            order.sort_by(|&i, &j| eigen.eigenvalues[i].total_cmp(&eigen.eigenvalues[j]));
+            let spacing = inp.volume[a].powf(1.0 / D as f64);
+            let spread = eigen.eigenvalues[order[1]].max(0.0).sqrt();
+            let n = if spread >= 0.25 * spacing {
+                let fitted = Vector::<D>::from_fn(|k, _| eigen.eigenvectors[(k, order[0])]);
+                if fitted.dot(&mean_normal) < 0.0 {
+                    -fitted
+                } else {
+                    fitted
+                }
+            } else {
+                mean_normal
+            };
+            Some((q, n))
+        })
+        .collect()
 }
 
 /// Finds connected groups of unknowns with no Dirichlet neighbour and pins the highest particle of

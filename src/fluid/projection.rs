@@ -20,7 +20,7 @@ impl<const D: usize> Fluid<D> {
         let n = parts.len();
         self.summation_density(parts, pairs);
         let volume = self.rest_volumes(parts);
-        let (surface, near_surface) = self.free_surface(parts, pairs, &volume);
+        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
         let u_star = self.predictor(parts, pairs, dt);
         let correction = self.correction(parts, pairs, &volume);
         // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
@@ -46,7 +46,7 @@ impl<const D: usize> Fluid<D> {
             pairs,
             volume: &volume,
             surface: &surface,
-            near_surface: &near_surface,
+            normal: &normal,
             div_u: &div_u,
             rho0: &self.rho0,
             gravity: self.gravity,
@@ -112,6 +112,7 @@ impl<const D: usize> Fluid<D> {
                 velocity,
                 surface,
                 near_surface,
+                normal,
                 correction: &correction,
                 positions: PositionUpdate::Trapezoid,
                 iterations: stats.iterations,

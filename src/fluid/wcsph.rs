@@ -91,7 +91,7 @@ impl<const D: usize> Fluid<D> {
             })
             .collect();
         let rest_volume = self.rest_volumes(parts);
-        let (surface, near_surface) = self.free_surface(parts, pairs, &rest_volume);
+        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &rest_volume);
         let u_star = self.predictor(parts, pairs, dt);
         let accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
         let velocity = kick(parts, &u_star, &accel, dt);
@@ -138,6 +138,7 @@ impl<const D: usize> Fluid<D> {
                 velocity,
                 surface,
                 near_surface,
+                normal,
                 correction: &correction,
                 positions: PositionUpdate::Forward,
                 iterations: 0,

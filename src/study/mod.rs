@@ -7,5 +7,7 @@ pub mod collapse;
 pub mod compare;
 pub mod converge;
 pub mod heat;
+pub mod lobovsky;
 pub mod reference;
+pub mod still_water;
 pub mod validate;

@@ -1,8 +1,7 @@
 //! Validation cases against reference data.
 //!
 //! Dam break (Martin & Moyce 1952): the front position Z = x_front/a against T = t √(2g/a), where
-//! x_front is the largest x of fluid particles within 2 Δx of the floor plus Δx/2 (the particle's own
-//! half width, so the initial column face gives Z = 1).
+//! x_front is the front of the bulk along the floor ([`front`]).
 
 use super::reference::{self, Reference};
 use crate::particles::Kind;
@@ -98,7 +97,11 @@ pub fn dam_break(
     })
 }
 
-/// Z = x_front / a: the largest x of fluid particles within 2 Δx of the floor, plus Δx/2.
+/// Z = x_front / a, the front of the bulk: the largest x of the fluid particles within 2 Δx of the
+/// floor that have at least [`FRONT_NEIGHBOURS`] fluid neighbours within 1.5 Δx, plus Δx/2 (the
+/// particle's own half width, so the initial column face gives Z = 1). A particle that has run
+/// ahead alone or in a pair (spray, a droplet shed at the tip) is not the front: counting it made
+/// the finer runs look faster by one particle's lead.
 pub fn front(sim: &Simulation<2>, a: f64) -> f64 {
     let p = &sim.particles;
     let dx = sim.scene.dx;
@@ -107,12 +110,39 @@ pub fn front(sim: &Simulation<2>, a: f64) -> f64 {
         .map(|i| p.x[i][1])
         .fold(f64::NEG_INFINITY, f64::max)
         .min(0.0);
-    let x = (0..p.len())
+    let band: Vec<usize> = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Fluid && p.x[i][1] < floor + 2.0 * dx)
-        .map(|i| p.x[i][0])
+        .collect();
+    let close = |i: usize, j: usize| {
+        j != i
+            && p.kind[j] == Kind::Fluid
+            && sim.domain.displacement(&p.x[i], &p.x[j]).norm() < 1.5 * dx
+    };
+    // The step's neighbour list holds every pair within the kernel support (> 1.5 Δx) at the
+    // step's start; before the first step there is none and all fluid particles are candidates.
+    let fluid: Vec<usize> = (0..p.len()).filter(|&j| p.kind[j] == Kind::Fluid).collect();
+    let has_list = sim.neighbours.entries() > 0 && sim.neighbours.particles() == p.len();
+    let x = band
+        .iter()
+        .filter(|&&i| {
+            let count = if has_list {
+                sim.neighbours
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| close(i, j as usize))
+                    .count()
+            } else {
+                fluid.iter().filter(|&&j| close(i, j)).count()
+            };
+            count >= FRONT_NEIGHBOURS
+        })
+        .map(|&i| p.x[i][0])
         .fold(f64::NEG_INFINITY, f64::max);
     (x + 0.5 * dx) / a
 }
+
+/// Fluid neighbours within 1.5 Δx that make a floor particle part of the bulk front.
+pub const FRONT_NEIGHBOURS: usize = 2;
 
 /// Reads the Martin & Moyce reference files from `dir`.
 pub fn martin_moyce_references(dir: &Path) -> Result<Vec<Reference>, String> {

@@ -1,0 +1,262 @@
+//! Dam break against the experiment of Lobovsky, Botia-Vera, Castellana, Mas-Soler & Souto-Iglesias
+//! (2014, J. Fluids Struct. 48:407), H = 300 mm: water levels at four probes and the impact
+//! pressure on the downstream wall, in the units of their Figs. 16 and 18 — h/H and p/(ρgH)
+//! against t √(g/H).
+//!
+//! - Water level at a probe x_p: the highest fluid particle of the bulk (at least
+//!   [`super::validate::FRONT_NEIGHBOURS`] fluid neighbours within 1.5 Δx, the rule of the dam-break
+//!   front) within Δx/2 of x_p, plus Δx/2 (its own half height); 0 where there is none.
+//! - Wall pressure at a sensor of centre height y_s on the downstream wall (the container's inner
+//!   face at x_w): the mean over five points of the sensor's diameter (y_s ± 4.5 mm, on the face) of
+//!   the Shepard interpolation Σ_b p_b V_b W(|x − x_b|) / Σ_b V_b W over the fluid particles.
+
+use super::reference::{self, Reference};
+use super::validate::FRONT_NEIGHBOURS;
+use crate::particles::{Kind, Vector};
+use crate::scene::{Scene, SceneError, Shape};
+use crate::sim::{SimError, Simulation};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Water-level probes (name, x [m] from the back wall; TNL-SPH's measuretool configuration).
+pub const LEVEL_PROBES: [(&str, f64); 4] =
+    [("H1", 0.300), ("H2", 0.865), ("H3", 1.114), ("H4", 1.3625)];
+
+/// Pressure sensors on the downstream wall (name, centre height [m] above the floor).
+pub const PRESSURE_SENSORS: [(&str, f64); 4] =
+    [("P1", 0.003), ("P2", 0.015), ("P3", 0.030), ("P4", 0.080)];
+
+/// Radius of a pressure sensor's face [m].
+pub const SENSOR_RADIUS: f64 = 0.0045;
+
+/// The experimental series of one probe or sensor.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// Probe or sensor name.
+    pub name: &'static str,
+    /// Experimental series (t √(g/H), h/H or p/(ρgH)); more than one file where the data has them.
+    pub references: Vec<Reference>,
+}
+
+/// Reads the reference files from `dir` (validation/lobovsky2014): water levels per probe, then
+/// pressures per sensor.
+pub fn references(dir: &Path) -> Result<(Vec<Measured>, Vec<Measured>), String> {
+    let read = |files: &[&str]| -> Result<Vec<Reference>, String> {
+        files
+            .iter()
+            .map(|f| reference::read(&dir.join(f)))
+            .collect()
+    };
+    let levels = vec![
+        Measured {
+            name: "H1",
+            references: read(&["Fig16_WaterLevels_H1_2.csv"])?,
+        },
+        Measured {
+            name: "H2",
+            references: read(&["Fig16_WaterLevels_H2_3.csv", "Fig16_WaterLevels_H2_4.csv"])?,
+        },
+        Measured {
+            name: "H3",
+            references: read(&["Fig16_WaterLevels_H3_3.csv", "Fig16_WaterLevels_H3_4.csv"])?,
+        },
+        Measured {
+            name: "H4",
+            references: read(&["Fig16_WaterLevels_H4_4.csv", "Fig16_WaterLevels_H4_5.csv"])?,
+        },
+    ];
+    // The file headers name the sensors: _5 is sensor 1 (3 mm), _4 sensor 2 (15 mm), _2 sensor 3
+    // (30 mm), _1 sensor 4 (80 mm); _3 is the lateral 2L.
+    let pressures = vec![
+        Measured {
+            name: "P1",
+            references: read(&["Fig18_peak_event_5_sensors_5.csv"])?,
+        },
+        Measured {
+            name: "P2",
+            references: read(&["Fig18_peak_event_5_sensors_4.csv"])?,
+        },
+        Measured {
+            name: "P3",
+            references: read(&["Fig18_peak_event_5_sensors_2.csv"])?,
+        },
+        Measured {
+            name: "P4",
+            references: read(&["Fig18_peak_event_5_sensors_1.csv"])?,
+        },
+    ];
+    Ok((levels, pressures))
+}
+
+/// One run of the Lobovsky dam break.
+#[derive(Debug, Clone)]
+pub struct LobovskyRun {
+    /// Scheme label.
+    pub scheme: String,
+    /// Particle spacing [m].
+    pub dx: f64,
+    /// Column height H [m].
+    pub height: f64,
+    /// Water level per probe: (t √(g/H), h/H) after every step.
+    pub levels: Vec<Vec<(f64, f64)>>,
+    /// Wall pressure per sensor: (t √(g/H), p/(ρgH)) after every step.
+    pub pressures: Vec<Vec<(f64, f64)>>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Why the run stopped early, if it did.
+    pub stopped: Option<String>,
+}
+
+/// Largest value of `s` with x ≤ `x_max`, and where.
+pub fn peak(s: &[(f64, f64)], x_max: f64) -> Option<(f64, f64)> {
+    s.iter()
+        .filter(|p| p.0 <= x_max && p.1.is_finite())
+        .copied()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// The first impact on the downstream wall falls before this t √(g/H) (≈ 2.4 in the experiment;
+/// the plunging wave's return follows after 5).
+pub const FIRST_IMPACT_BEFORE: f64 = 4.5;
+
+/// RMS of h/H against a reference over t √(g/H) ≤ `t_max`.
+pub fn level_rms(sim: &[(f64, f64)], reference: &Reference, t_max: f64) -> f64 {
+    reference::rms_difference(sim, &reference.points, t_max).0
+}
+
+/// Runs the scene (a 2-D dam break with a `box` fluid column and a `container`) to its `t_end`.
+pub fn lobovsky(scene: Scene, stop: &AtomicBool) -> Result<LobovskyRun, SimError> {
+    let invalid = |m: &str| SimError::Scene(SceneError::invalid("bodies", "", m));
+    let column = scene
+        .bodies
+        .iter()
+        .find_map(|b| match (&b.kind, &b.shape) {
+            (Kind::Fluid, Shape::Box { min, max }) => {
+                Some((min.clone(), max.clone(), b.material.clone()))
+            }
+            _ => None,
+        })
+        .ok_or_else(|| invalid("the Lobovsky dam break needs a fluid `box` (the column)"))?;
+    let tank = scene
+        .bodies
+        .iter()
+        .find_map(|b| match &b.shape {
+            Shape::Container { min, max, .. } => Some((min.clone(), max.clone())),
+            _ => None,
+        })
+        .ok_or_else(|| invalid("the Lobovsky dam break needs a `container` (the tank)"))?;
+    let height = column.1[1] - column.0[1];
+    let rho = scene
+        .materials
+        .iter()
+        .find(|m| m.name == column.2)
+        .map_or(1000.0, |m| m.density);
+    let g: f64 = scene.gravity().iter().map(|c| c * c).sum::<f64>().sqrt();
+    let time_scale = (g / height).sqrt();
+    let (floor, wall_x, back) = (tank.0[1], tank.1[0], tank.0[0]);
+    let dx = scene.dx;
+    let start = Instant::now();
+    let mut sim = Simulation::<2>::new(scene)?;
+    let mut levels = vec![Vec::new(); LEVEL_PROBES.len()];
+    let mut pressures = vec![Vec::new(); PRESSURE_SENSORS.len()];
+    let mut record = |sim: &Simulation<2>| {
+        let t = sim.t * time_scale;
+        for (k, (_, x)) in LEVEL_PROBES.iter().enumerate() {
+            let h = water_level(sim, back + x).map_or(0.0, |top| top - floor);
+            levels[k].push((t, h / height));
+        }
+        for (k, (_, y)) in PRESSURE_SENSORS.iter().enumerate() {
+            let p = sensor_pressure(sim, wall_x, floor + y);
+            pressures[k].push((t, p / (rho * g * height)));
+        }
+    };
+    record(&sim);
+    let mut stopped = None;
+    let t_end = sim.scene.time.t_end;
+    while sim.t < t_end * (1.0 - 1e-12) {
+        if stop.load(Ordering::Relaxed) {
+            stopped = Some("interrupted".to_string());
+            break;
+        }
+        if let Err(e) = sim.step_once() {
+            stopped = Some(e.to_string());
+            break;
+        }
+        record(&sim);
+    }
+    let scheme = sim.fluid.as_ref().map_or_else(String::new, |f| f.label());
+    Ok(LobovskyRun {
+        scheme,
+        dx,
+        height,
+        levels,
+        pressures,
+        steps: sim.step,
+        wall_s: start.elapsed().as_secs_f64(),
+        stopped,
+    })
+}
+
+/// Highest point of the bulk within Δx/2 of x = `x` (module doc) [m]; `None` where no water is.
+fn water_level(sim: &Simulation<2>, x: f64) -> Option<f64> {
+    let p = &sim.particles;
+    let dx = sim.scene.dx;
+    let strip: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid && (p.x[i][0] - x).abs() <= 0.5 * dx)
+        .collect();
+    let has_list = sim.neighbours.entries() > 0 && sim.neighbours.particles() == p.len();
+    let mut top = f64::NEG_INFINITY;
+    for &i in &strip {
+        if p.x[i][1] <= top {
+            continue;
+        }
+        let close =
+            |j: usize| j != i && p.kind[j] == Kind::Fluid && (p.x[i] - p.x[j]).norm() < 1.5 * dx;
+        let count = if has_list {
+            sim.neighbours
+                .of(i)
+                .iter()
+                .filter(|&&j| close(j as usize))
+                .count()
+        } else {
+            (0..p.len()).filter(|&j| close(j)).count()
+        };
+        if count >= FRONT_NEIGHBOURS {
+            top = p.x[i][1];
+        }
+    }
+    top.is_finite().then_some(top + 0.5 * dx)
+}
+
+/// Mean Shepard-interpolated fluid pressure over the sensor face centred at (`wall_x`, `y`) [Pa].
+fn sensor_pressure(sim: &Simulation<2>, wall_x: f64, y: f64) -> f64 {
+    let p = &sim.particles;
+    let kernel = &sim.kernel;
+    let reach = kernel.support();
+    let near: Vec<usize> = (0..p.len())
+        .filter(|&i| {
+            p.kind[i] == Kind::Fluid
+                && (p.x[i][0] - wall_x).abs() < reach
+                && (p.x[i][1] - y).abs() < reach + SENSOR_RADIUS
+        })
+        .collect();
+    const POINTS: usize = 5;
+    let mut sum = 0.0;
+    for k in 0..POINTS {
+        let s = -1.0 + 2.0 * k as f64 / (POINTS - 1) as f64;
+        let at = Vector::<2>::new(wall_x, y + s * SENSOR_RADIUS);
+        let (mut num, mut den) = (0.0, 0.0);
+        for &i in &near {
+            let w = kernel.w((p.x[i] - at).norm()) * p.volume(i);
+            num += p.p[i] * w;
+            den += w;
+        }
+        if den > 0.0 {
+            sum += num / den;
+        }
+    }
+    sum / POINTS as f64
+}
