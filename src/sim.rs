@@ -303,8 +303,16 @@ impl<const D: usize> Simulation<D> {
             (None, Some(l)) if !self.scene.enabled_physics().is_empty() => l.dt,
             _ => self.scene.time.output_interval,
         };
-        dt.min(self.scene.time.t_end - self.t)
-            .max(f64::MIN_POSITIVE)
+        // The steps left to t_end share the remaining time evenly, so the last one is never a sliver:
+        // a projection's pressure scales with 1/Δt (and its density term with 1/Δt²), and a step of
+        // 1e-9 s would report a pressure spike of 1e3 ρgH.
+        let remaining = self.scene.time.t_end - self.t;
+        let dt = if remaining > 0.0 && dt > 0.0 {
+            remaining / (remaining / dt * (1.0 - 1e-12)).ceil().max(1.0)
+        } else {
+            dt
+        };
+        dt.max(f64::MIN_POSITIVE)
     }
 
     /// Radius of the step's neighbour list: the kernel support, or the DEM's (which is the kernel

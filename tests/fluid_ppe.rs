@@ -277,3 +277,53 @@ fn same_scene_and_threads_give_bit_identical_results() {
         assert!(x1 == x2 && p1 == p2, "{solver}: runs differ");
     }
 }
+
+#[test]
+fn poiseuille_start_up_follows_the_series_solution() {
+    // Morris, Fox & Zhu (1997) §5.1: the velocity profile of a channel flow started from rest
+    // against their series solution (validation/morris1997_poiseuille_analytic.csv). Bound: 2 % of
+    // the steady centreline speed at every fluid particle, at t = 0.1125 s and 0.225 s — Morris et
+    // al. report their SPH profiles within about 0.5 % of the series at this resolution (L/20 is
+    // their coarsest); a viscous term off by a factor (the lattice factor, a missing wall) misses
+    // by far more.
+    let table = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/morris1997_poiseuille_analytic.csv"),
+    )
+    .unwrap();
+    let rows: Vec<(f64, f64, f64)> = table
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (c[0], c[1], c[2])
+        })
+        .collect();
+    let exact = |t: f64, y: f64| -> f64 {
+        let profile: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| (r.0 - t).abs() < 1e-9)
+            .map(|r| (r.1, r.2))
+            .collect();
+        isph::study::reference::interpolate(&profile, y).unwrap()
+    };
+    let u_steady = 2.5e-5;
+    for t in [0.1125, 0.225] {
+        let key = format!("time.t_end={t}");
+        let mut sim = Simulation::<2>::new(scene("cases/poiseuille_2d.toml", &[&key])).unwrap();
+        let out = sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+        assert_eq!(out.status, Status::Completed, "{:?}", out.status);
+        let p = &sim.particles;
+        let mut worst = 0.0f64;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid {
+                let e = (p.v[i][0] - exact(t, p.x[i][1])).abs() / u_steady;
+                worst = worst.max(e);
+            }
+        }
+        println!(
+            "Poiseuille at t = {t} s: largest |u − u_exact| = {:.3} % of u_steady",
+            100.0 * worst
+        );
+        assert!(worst < 0.02, "t = {t}: {worst}");
+    }
+}

@@ -49,3 +49,66 @@ fn ppe_balances_gravity_on_still_water_in_3d() {
     println!("3-D tank: largest |−∇p/ρ0 + g| = {a:.3e} m/s² at {x:?}");
     assert!(a < 1e-3, "{a} m/s² at {x:?}");
 }
+
+/// The 2-D tank halved (0.25 m × 0.2 m of water, 1000 fluid particles at dx = 1 cm) run past the
+/// 2.6 s at which still water used to break up, with `scheme`.
+fn still_tank(scheme: &str, t_end: f64) -> isph::study::still_water::StillWaterRun {
+    let mut o = vec![
+        "bodies.0.shape.max=[0.25,0.2]".to_string(),
+        "bodies.1.shape.max=[0.25,0.3]".to_string(),
+        "domain.max=[0.3,0.4]".to_string(),
+        format!("time.t_end={t_end}"),
+    ];
+    o.extend(isph::study::compare::scheme_overrides(scheme).unwrap());
+    let o: Vec<&str> = o.iter().map(String::as_str).collect();
+    let flag = std::sync::atomic::AtomicBool::new(false);
+    let run =
+        isph::study::still_water::still_water::<2>(scene("cases/tank_2d.toml", &o), 0.05, &flag)
+            .expect("run");
+    let last = run.last();
+    let gap = run
+        .samples
+        .iter()
+        .map(|s| s.wall_gap)
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "{}: t {:.2} s, v_max/√(gH) {:.2e} at the end (peak {:.2e}), floor error {:+.3} %, wall gap {gap:.3} Δx",
+        run.scheme,
+        last.t,
+        last.speed_ratio,
+        run.peak_speed_ratio,
+        100.0 * last.floor_error
+    );
+    assert!(run.stopped.is_none(), "{:?}", run.stopped);
+    assert!(last.t >= 3.0, "stopped at {}", last.t);
+    // Floor pressure within 1 % of ρg(H − Δx/2); no fluid particle within Δx/2 of a wall particle.
+    assert!(
+        last.floor_error.abs() < 0.01,
+        "floor error {}",
+        last.floor_error
+    );
+    assert!(gap > 0.5, "a fluid particle came within {gap} Δx of a wall");
+    run
+}
+
+// Aims of issue 12 for still water: v_max ≤ 1e-3 √(gH) for the projection, ≤ 5e-3 √(gH) for the
+// explicit schemes, floor pressure within 1 % of ρg(H − Δx/2), no particle within Δx/2 of a wall.
+
+#[test]
+fn ppe_still_water_stays_still_past_three_seconds() {
+    let run = still_tank("ppe", 3.2);
+    // At rest throughout, not only at the end.
+    assert!(run.peak_speed_ratio < 1e-3, "peak {}", run.peak_speed_ratio);
+}
+
+#[test]
+fn homogenise_still_water_stays_still_past_three_seconds() {
+    let run = still_tank("homogenise", 3.2);
+    assert!(run.last().speed_ratio < 5e-3, "{}", run.last().speed_ratio);
+}
+
+#[test]
+fn wcsph_still_water_stays_still_past_three_seconds() {
+    let run = still_tank("wcsph", 3.2);
+    assert!(run.last().speed_ratio < 5e-3, "{}", run.last().speed_ratio);
+}

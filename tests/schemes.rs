@@ -1,10 +1,9 @@
-//! Every pressure scheme on the same scenes: still water, a reduced dam break, the Taylor–Green
-//! vortex. The projection's own, tighter tests are in `fluid_ppe.rs`; the bounds here are per
-//! scheme and each says why.
+//! Every pressure scheme on the same scenes: a reduced dam break, the Taylor–Green vortex, every
+//! case in a smoke run (still water for every scheme is in `free_surface.rs`). The projection's
+//! own, tighter tests are in `fluid_ppe.rs`; the bounds here are per scheme and each says why.
 
 use isph::scene::Scene;
 use isph::sim::{Discard, Simulation, Status};
-use isph::study::accuracy::Accuracy;
 use isph::study::compare;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -17,56 +16,6 @@ fn scene(file: &str, scheme: &str, extra: &[&str]) -> Scene {
     let mut o = compare::scheme_overrides(scheme).unwrap();
     o.extend(extra.iter().map(|s| s.to_string()));
     Scene::load(&root().join(file), &o).unwrap_or_else(|e| panic!("{file}: {e}"))
-}
-
-/// Runs to t_end, averaging the signed floor pressure error over the last `window` seconds: the
-/// explicit schemes carry pressure waves whose instantaneous value at the floor swings by several
-/// per cent (WCSPH) to tens of per cent (homogenise) about the hydrostatic value.
-fn tank(scheme: &str, t_end: f64, window: f64) -> (f64, f64) {
-    let s = scene(
-        "cases/tank_2d.toml",
-        scheme,
-        &[&format!("time.t_end={t_end}")],
-    );
-    let acc = Accuracy::for_scene(&s, &root().join("validation"))
-        .unwrap()
-        .unwrap();
-    let mut sim = Simulation::<2>::new(s).unwrap();
-    let (mut sum, mut n, mut v_max) = (0.0, 0, 0.0f64);
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step_once().unwrap_or_else(|e| panic!("{scheme}: {e}"));
-        if sim.t > t_end - window {
-            let m = acc.measure(&sim);
-            sum += m.signed;
-            n += 1;
-            v_max = v_max.max(isph::fluid::Fluid::max_speed(&sim.particles));
-        }
-    }
-    let err = (sum / n as f64).abs();
-    println!("{scheme}: floor pressure error {err:.3e} (mean of {n} steps), v_max {v_max:.3e} m/s");
-    (err, v_max)
-}
-
-#[test]
-fn wcsph_tank_holds_hydrostatic_pressure() {
-    let (err, v_max) = tank("wcsph", 0.5, 0.1);
-    // Measured +1.9e-2 (mean over the last 0.1 s): 2 % is the issue's bound for the tank.
-    assert!(err < 0.02, "floor pressure error {err}");
-    // Acoustic noise and the square lattice's rearrangement under compression stir still water at
-    // a few cm/s with c0 = 10 √(2gH) (measured 6.5e-2 m/s); bound 5 % of √(gH) = 0.1 m/s (the
-    // projection: 8e-4 m/s).
-    assert!(v_max < 0.1, "v_max {v_max}");
-}
-
-#[test]
-fn homogenise_tank_holds_hydrostatic_pressure() {
-    let (err, v_max) = tank("homogenise", 0.5, 0.1);
-    // Measured 1.3e-2 (mean over the last 0.1 s; single steps swing by ±20 %).
-    assert!(err < 0.02, "floor pressure error {err}");
-    // Each step may leave a density error of 1e-4 (mean), a velocity error ~1e-4 Δx/Δt per step,
-    // and the loop has no memory of it: measured 0.22 m/s, bound 15 % of √(gH) = 0.3 m/s. This is
-    // the scheme's weak point, reported in the compare table, not hidden by a loose test.
-    assert!(v_max < 0.3, "v_max {v_max}");
 }
 
 /// The dam break to T = 2.4 (t = 0.13 s): the front against Martin & Moyce over that span.
@@ -85,19 +34,20 @@ fn reduced_dam_break(scheme: &str) -> f64 {
     m.value
 }
 
+// Bound for every scheme (issue 12): RMS ΔZ ≤ 0.2 against the Ocellaris table over T ≤ 2.4 at
+// a/20 — the experiment's own scatter is about 0.1 (quarter-inch reading steps of 1/9 a), and
+// 0.2 is what a scheme whose front neither races nor stalls reaches at this coarse resolution.
+
 #[test]
 fn wcsph_dam_break_front_follows_martin_and_moyce() {
-    // Measured 0.22 over T ≤ 3 (ppe: 0.15); a front that stalls or races is off by more than 1.
     let rms = reduced_dam_break("wcsph");
-    assert!(rms < 0.3, "rms {rms}");
+    assert!(rms < 0.2, "rms {rms}");
 }
 
 #[test]
 fn homogenise_dam_break_front_follows_martin_and_moyce() {
-    // Measured 0.30 over T ≤ 3 (the front runs ahead: the loop's tolerance leaves the column
-    // slightly compressed, and it springs out); bound 0.45.
     let rms = reduced_dam_break("homogenise");
-    assert!(rms < 0.45, "rms {rms}");
+    assert!(rms < 0.2, "rms {rms}");
 }
 
 #[test]
@@ -142,5 +92,29 @@ fn every_case_with_a_fluid_runs_a_step_with_every_scheme() {
             .unwrap();
             assert_eq!(out.status, Status::Completed, "{file} with {scheme}");
         }
+    }
+}
+
+#[test]
+fn every_case_runs_its_first_steps() {
+    // Every scene file in cases/ with its own physics and scheme, ten steps, so no case rots (the
+    // full runs belong to `isph run` and `isph validate`).
+    let mut files: Vec<_> = std::fs::read_dir(root().join("cases"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 15, "{} cases", files.len());
+    for path in files {
+        let s = Scene::load(&path, &["time.max_steps=10".to_string()])
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let flag = AtomicBool::new(false);
+        let out = match s.dim {
+            2 => Simulation::<2>::new(s).unwrap().run(&mut Discard, &flag),
+            _ => Simulation::<3>::new(s).unwrap().run(&mut Discard, &flag),
+        }
+        .unwrap();
+        assert_eq!(out.status, Status::Completed, "{}", path.display());
     }
 }

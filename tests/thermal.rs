@@ -590,5 +590,17 @@ temperature = 250.0
         assert_eq!(p.v[a].norm(), 0.0);
         assert_eq!(fl[a], 0.0);
     }
-    assert!(top < 0.008, "frozen particle at y = {top}");
+    // The frozen depth, Σ (1 − f_l) V over the melt's width, against the one-phase Neumann
+    // solution for solidification: X = 2λ√(αt) with λ = 0.46479 at St = c (T_m − T_w)/L = 0.5
+    // (methods.md §4.4), α = k/(ρc) = 1e-4 m²/s: X = 2.940 mm at t = 0.1 s. Bound: half a spacing
+    // (0.5 mm, 17 %), the staircase of the enthalpy method at three spacings of depth.
+    let depth: f64 = (0..p.len())
+        .filter(|&a| p.body[a] == 0)
+        .map(|a| (1.0 - fl[a]) * p.mass[a] / 1000.0)
+        .sum::<f64>()
+        / 0.02;
+    let exact = 2.0 * 0.46479 * (1e-4f64 * sim.t).sqrt();
+    println!("frozen depth {depth:.5} m against Neumann {exact:.5} m");
+    assert!((depth - exact).abs() < 0.5e-3, "depth {depth} vs {exact}");
+    assert!(top < exact + 2e-3, "frozen particle at y = {top}");
 }

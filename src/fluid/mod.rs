@@ -23,7 +23,9 @@
 //! - the kernel-corrected gradient (Bonet & Lok 1999), exact for the hydrostatic field at walls and at
 //!   the free surface; the symmetric form destabilises a compressed square lattice;
 //! - in ∇·u* the walls move with Δt g, because their PPE rows already impose ∂p/∂n = ρ0 g·n;
-//! - mirror ghosts for the air beyond free-surface neighbours in the Laplacian ([`ppe`]);
+//! - ghosts for the air beyond the free surface in the Laplacian, reflected across the local surface
+//!   plane fitted through the surface particles ([`ppe`]): exact for the hydrostatic field;
+//! - a separate smoothed surface normal for the shifting's tangential rule ([`surface::normals`]);
 //! - walls push and never pull; the density-error term counts only compression next to the surface.
 
 pub mod homogenise;
@@ -849,12 +851,6 @@ impl<const D: usize> Fluid<D> {
         } else {
             vec![Vector::<D>::zeros(); n]
         };
-        // The velocity a shifted particle carries to its new place (the drift uses the unshifted one).
-        let v_carried = if self.spec.shifting {
-            shifting::taylor_velocity(parts, pairs, end.volume, end.correction, &v_new, &shift)
-        } else {
-            v_new.clone()
-        };
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
                 let drift = match end.positions {
@@ -862,7 +858,7 @@ impl<const D: usize> Fluid<D> {
                     PositionUpdate::Forward => v_new[a] * dt,
                 };
                 parts.x[a] += drift + shift[a];
-                parts.v[a] = v_carried[a];
+                parts.v[a] = v_new[a];
             }
         }
         let (mut max_rho, mut sum_rho, mut max_div, mut sum_div, mut count) =

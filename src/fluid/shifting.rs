@@ -3,8 +3,10 @@
 //! Free-surface particles keep only the tangential part, (I − n̂ n̂) δr, with n̂ the separate
 //! smoothed surface normal of [`super::surface::normals`] (not −∇C/|∇C|: δr is parallel to ∇C, so
 //! that projection leaves nothing); the rows below shift fully (Lind et al. 2012, §4; methods.md §2.6).
-//! The displacement is capped at 0.1 Δx. The fields carried by a shifted particle are corrected by
-//! a first-order Taylor step, φ' = φ + δr·∇φ ([`taylor_velocity`]).
+//! The displacement is capped at 0.1 Δx. The carried velocity is not corrected by the Taylor step
+//! u' = u + (δr·∇)u of Lind et al. (eq. 14): that step is a forward-Euler, centrally differenced
+//! advection of u by δr/Δt, unstable on its own, and in the thin front of a dam break at H/60 it
+//! grew a particle to 50 m/s within 0.36 s (measured; without it the run is stable).
 
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
@@ -59,37 +61,6 @@ pub fn displacements<const D: usize>(
                 dr *= CAP * dx / len;
             }
             dr
-        })
-        .collect()
-}
-
-/// Velocities of the shifted particles, u' = u + (δr·∇) u (Lind et al. 2012, eq. 14), with the
-/// kernel-corrected gradient ∇u_a = Σ_b V_b C_a ∇_a W_ab ⊗ (u_b − u_a) over fluid and boundary
-/// neighbours (boundaries with the velocity they have, at rest for walls), at the pairs of the step.
-pub fn taylor_velocity<const D: usize>(
-    parts: &Particles<D>,
-    pairs: &Pairs<D>,
-    volume: &[f64],
-    correction: &[super::Correction<D>],
-    u: &[Vector<D>],
-    shift: &[Vector<D>],
-) -> Vec<Vector<D>> {
-    (0..parts.len())
-        .into_par_iter()
-        .with_min_len(512)
-        .map(|a| {
-            if parts.kind[a] != Kind::Fluid || shift[a] == Vector::<D>::zeros() {
-                return u[a];
-            }
-            let mut along = Vector::<D>::zeros();
-            pairs.for_each(a, |b, r_ab, r| {
-                let kind = parts.kind[b];
-                if kind == Kind::Fluid || kind.is_boundary() {
-                    let g = correction[a] * pairs.kernel.grad(&r_ab, r);
-                    along += (u[b] - u[a]) * (volume[b] * g.dot(&shift[a]));
-                }
-            });
-            u[a] + along
         })
         .collect()
 }

@@ -3,15 +3,17 @@
 //! pressure on the downstream wall, in the units of their Figs. 16 and 18 — h/H and p/(ρgH)
 //! against t √(g/H).
 //!
-//! - Water level at a probe x_p: the highest fluid particle of the bulk (at least
-//!   [`super::validate::FRONT_NEIGHBOURS`] fluid neighbours within 1.5 Δx, the rule of the dam-break
-//!   front) within Δx/2 of x_p, plus Δx/2 (its own half height); 0 where there is none.
+//! - Water level at a probe x_p: the top of the water column that stands on the floor there — the
+//!   fluid particles closer than Δx to x_p (the one or two columns there), taken upwards from the
+//!   floor until a vertical gap of more than 1.5 Δx — plus Δx/2 (the top particle's half height); 0
+//!   where no water touches the floor. A plunging jet or a drop above an air cavity is not the
+//!   level.
 //! - Wall pressure at a sensor of centre height y_s on the downstream wall (the container's inner
 //!   face at x_w): the mean over five points of the sensor's diameter (y_s ± 4.5 mm, on the face) of
-//!   the Shepard interpolation Σ_b p_b V_b W(|x − x_b|) / Σ_b V_b W over the fluid particles.
+//!   the Shepard interpolation Σ_b p_b m_b W(|x − x_b|) / Σ_b m_b W over the fluid particles (one
+//!   density: the rest volumes are proportional to the masses).
 
 use super::reference::{self, Reference};
-use super::validate::FRONT_NEIGHBOURS;
 use crate::particles::{Kind, Vector};
 use crate::scene::{Scene, SceneError, Shape};
 use crate::sim::{SimError, Simulation};
@@ -165,7 +167,7 @@ pub fn lobovsky(scene: Scene, stop: &AtomicBool) -> Result<LobovskyRun, SimError
     let mut record = |sim: &Simulation<2>| {
         let t = sim.t * time_scale;
         for (k, (_, x)) in LEVEL_PROBES.iter().enumerate() {
-            let h = water_level(sim, back + x).map_or(0.0, |top| top - floor);
+            let h = water_level(sim, back + x, floor).map_or(0.0, |top| top - floor);
             levels[k].push((t, h / height));
         }
         for (k, (_, y)) in PRESSURE_SENSORS.iter().enumerate() {
@@ -200,36 +202,29 @@ pub fn lobovsky(scene: Scene, stop: &AtomicBool) -> Result<LobovskyRun, SimError
     })
 }
 
-/// Highest point of the bulk within Δx/2 of x = `x` (module doc) [m]; `None` where no water is.
-fn water_level(sim: &Simulation<2>, x: f64) -> Option<f64> {
+/// Top of the water column standing on the floor closer than Δx to x = `x` (module doc) [m];
+/// `None` where no water touches the floor there.
+fn water_level(sim: &Simulation<2>, x: f64, floor: f64) -> Option<f64> {
     let p = &sim.particles;
     let dx = sim.scene.dx;
-    let strip: Vec<usize> = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid && (p.x[i][0] - x).abs() <= 0.5 * dx)
+    let mut heights: Vec<f64> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid && (p.x[i][0] - x).abs() < dx)
+        .map(|i| p.x[i][1])
         .collect();
-    let has_list = sim.neighbours.entries() > 0 && sim.neighbours.particles() == p.len();
-    let mut top = f64::NEG_INFINITY;
-    for &i in &strip {
-        if p.x[i][1] <= top {
-            continue;
+    heights.sort_by(f64::total_cmp);
+    let mut top = floor;
+    for y in heights {
+        if y - top > COLUMN_GAP * dx {
+            break;
         }
-        let close =
-            |j: usize| j != i && p.kind[j] == Kind::Fluid && (p.x[i] - p.x[j]).norm() < 1.5 * dx;
-        let count = if has_list {
-            sim.neighbours
-                .of(i)
-                .iter()
-                .filter(|&&j| close(j as usize))
-                .count()
-        } else {
-            (0..p.len()).filter(|&j| close(j)).count()
-        };
-        if count >= FRONT_NEIGHBOURS {
-            top = p.x[i][1];
-        }
+        top = top.max(y);
     }
-    top.is_finite().then_some(top + 0.5 * dx)
+    (top > floor).then_some(top + 0.5 * dx)
 }
+
+/// A vertical gap of more than this many spacings ends the water column at a probe (the lattice's
+/// own spacing is one; an overturning jet or a falling drop above an air cavity is beyond it).
+const COLUMN_GAP: f64 = 1.5;
 
 /// Mean Shepard-interpolated fluid pressure over the sensor face centred at (`wall_x`, `y`) [Pa].
 fn sensor_pressure(sim: &Simulation<2>, wall_x: f64, y: f64) -> f64 {
@@ -250,7 +245,7 @@ fn sensor_pressure(sim: &Simulation<2>, wall_x: f64, y: f64) -> f64 {
         let at = Vector::<2>::new(wall_x, y + s * SENSOR_RADIUS);
         let (mut num, mut den) = (0.0, 0.0);
         for &i in &near {
-            let w = kernel.w((p.x[i] - at).norm()) * p.volume(i);
+            let w = kernel.w((p.x[i] - at).norm()) * p.mass[i];
             num += p.p[i] * w;
             den += w;
         }
