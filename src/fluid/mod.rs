@@ -599,13 +599,42 @@ impl<const D: usize> Fluid<D> {
         )
     }
 
+    /// Velocities the wall particles take in the viscous term: u_w = 2 u_wall − ũ_w with ũ_w the
+    /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them and walls at rest (Adami,
+    /// Hu & Adams 2012, eq. 23), so that the velocity vanishes on the wall surface, half a spacing
+    /// in front of the first wall layer. With u_w = 0 the no-slip plane sat on that layer, the
+    /// channel was a spacing wider than its walls, and Poiseuille flow started up 7 % too fast.
+    fn wall_velocity(&self, parts: &Particles<D>, pairs: &Pairs<D>) -> Vec<Vector<D>> {
+        let kernel = pairs.kernel;
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if !parts.kind[a].is_boundary() {
+                    return Vector::<D>::zeros();
+                }
+                let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
+                pairs.for_each(a, |b, _, r| {
+                    if parts.kind[b] == Kind::Fluid {
+                        let w = kernel.w(r);
+                        sum += parts.v[b] * w;
+                        den += w;
+                    }
+                });
+                if den > 0.0 { -sum / den } else { sum }
+            })
+            .collect()
+    }
+
     /// Predictor: u* = u + Δt (ν∇²u + Π + g), Morris et al. (1997) eq. 8, with Monaghan's (1992)
-    /// artificial viscosity Π when enabled; walls are at rest (no-slip) for viscosity. Boundary
-    /// entries hold Δt g: in the projection's ∇·u* the walls move with the fluid's gravity step,
-    /// because their PPE rows impose ∂p/∂n = ρ0 g·n, which already balances gravity at the wall.
+    /// artificial viscosity Π when enabled; walls are at rest (no-slip, [`Fluid::wall_velocity`])
+    /// for viscosity. Boundary entries hold Δt g: in the projection's ∇·u* the walls move with the
+    /// fluid's gravity step, because their PPE rows impose ∂p/∂n = ρ0 g·n, which already balances
+    /// gravity at the wall.
     fn predictor(&self, parts: &Particles<D>, pairs: &Pairs<D>, dt: f64) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
         let av = self.spec.artificial_viscosity();
+        let wall_u = self.wall_velocity(parts, pairs);
         (0..parts.len())
             .into_par_iter()
             .with_min_len(512)
@@ -626,7 +655,7 @@ impl<const D: usize> Fluid<D> {
                     let (mu_b, vb) = if kb == Kind::Fluid {
                         (self.mu[b], parts.v[b])
                     } else {
-                        (self.mu[a], Vector::<D>::zeros())
+                        (self.mu[a], wall_u[b])
                     };
                     let c = parts.mass[b] * (self.mu[a] + mu_b) / (self.rho0[a] * self.rho0[b])
                         * kernel.laplacian_factor(r)
