@@ -395,6 +395,12 @@ fn run(scene_path: &Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> 
             out.display()
         );
     }
+    if outcome.removed > 0 {
+        eprintln!(
+            "warning: {} lone fluid particle(s) left the domain and were removed (diagnostics: removed_particles)",
+            outcome.removed
+        );
+    }
     match outcome.status {
         Status::Completed => Ok(()),
         Status::Interrupted => bail!(

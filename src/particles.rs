@@ -22,16 +22,21 @@ pub enum Kind {
     Grain = 3,
     /// Moved by a prescribed velocity (welding wire).
     Driven = 4,
+    /// Taken out of the run: a lone fluid particle (spray) that left the domain. It keeps its id,
+    /// has no mass and takes part in nothing; never written in a scene.
+    #[serde(skip)]
+    Removed = 5,
 }
 
 impl Kind {
     /// All kinds, in code order.
-    pub const ALL: [Kind; 5] = [
+    pub const ALL: [Kind; 6] = [
         Kind::Fluid,
         Kind::Solid,
         Kind::Wall,
         Kind::Grain,
         Kind::Driven,
+        Kind::Removed,
     ];
 
     /// Name as written in scene files.
@@ -42,6 +47,7 @@ impl Kind {
             Kind::Wall => "wall",
             Kind::Grain => "grain",
             Kind::Driven => "driven",
+            Kind::Removed => "removed",
         }
     }
 
@@ -115,8 +121,8 @@ impl<const D: usize> Particles<D> {
     }
 
     /// Number of particles of each kind, indexed by `Kind as usize`.
-    pub fn count_by_kind(&self) -> [usize; 5] {
-        let mut c = [0; 5];
+    pub fn count_by_kind(&self) -> [usize; 6] {
+        let mut c = [0; 6];
         for k in &self.kind {
             c[*k as usize] += 1;
         }

@@ -133,6 +133,8 @@ pub struct RunOutcome {
     pub wall_s: f64,
     /// Frames handed to the observer.
     pub frames: u64,
+    /// Lone fluid particles taken out after leaving the domain.
+    pub removed: usize,
 }
 
 /// Receives what a run produces. Errors stop the run.
@@ -188,6 +190,8 @@ pub struct Simulation<const D: usize> {
     pub dem: Option<Dem<D>>,
     /// Velocity scale of the scene [m/s] ([`timestep::reference_speed`]).
     pub reference_speed: f64,
+    /// Lone fluid particles taken out after leaving the domain ([`Simulation::remove_lone_escapers`]).
+    pub removed: usize,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -245,6 +249,7 @@ impl<const D: usize> Simulation<D> {
             thermal,
             dem,
             reference_speed: speed,
+            removed: 0,
         })
     }
 
@@ -308,7 +313,8 @@ impl<const D: usize> Simulation<D> {
         // 1e-9 s would report a pressure spike of 1e3 ρgH.
         let remaining = self.scene.time.t_end - self.t;
         let dt = if remaining > 0.0 && dt > 0.0 {
-            remaining / (remaining / dt * (1.0 - 1e-12)).ceil().max(1.0)
+            // (A remainder below 1e-6 of a step is absorbed, not taken as a step of its own.)
+            remaining / (remaining / dt - 1e-6).ceil().max(1.0)
         } else {
             dt
         };
@@ -390,9 +396,52 @@ impl<const D: usize> Simulation<D> {
         }
         self.t += dt;
         self.step += 1;
+        let removed = self.remove_lone_escapers();
+        self.removed += removed;
+        if self.removed > 0 {
+            record["removed_particles"] = serde_json::json!(self.removed);
+        }
         self.check_state()?;
         record["wall_step_s"] = serde_json::json!(t0.elapsed().as_secs_f64());
         Ok(record)
+    }
+
+    /// Takes out of the run the fluid particles that left the domain alone — no fluid neighbour in
+    /// the step's list, i.e. spray flung out of the water (a 2 m dam break throws single particles
+    /// past 8 m) — so that one droplet does not end a run: each becomes [`Kind::Removed`], with no
+    /// mass or velocity, parked at the nearest point of the box, outside every physics (and
+    /// inactive in the thermal system). Returns how many this step; the diagnostics carry the total
+    /// (`removed_particles`). Water leaving in bulk, or any other kind, still stops the run.
+    fn remove_lone_escapers(&mut self) -> usize {
+        use crate::particles::Kind;
+        let p = &self.particles;
+        let lone: Vec<usize> = (0..p.len())
+            .filter(|&i| {
+                p.kind[i] == Kind::Fluid
+                    && p.x[i].iter().all(|c| c.is_finite())
+                    && !self.domain.contains(&p.x[i])
+                    && self.neighbours.particles() == p.len()
+                    && !self
+                        .neighbours
+                        .of(i)
+                        .iter()
+                        .any(|&j| p.kind[j as usize] == Kind::Fluid)
+            })
+            .collect();
+        for &i in &lone {
+            let p = &mut self.particles;
+            p.kind[i] = Kind::Removed;
+            p.mass[i] = 0.0;
+            p.v[i] = crate::particles::Vector::<D>::zeros();
+            p.p[i] = 0.0;
+            for k in 0..D {
+                p.x[i][k] = p.x[i][k].clamp(self.domain.min[k], self.domain.max[k]);
+            }
+            if let Some(th) = &mut self.thermal {
+                th.active[i] = false;
+            }
+        }
+        lone.len()
     }
 
     /// Stop rules on the state after a step: non-finite values and particles outside the domain.
@@ -510,6 +559,7 @@ impl<const D: usize> Simulation<D> {
             t: self.t,
             wall_s: start.elapsed().as_secs_f64(),
             frames,
+            removed: self.removed,
         })
     }
 }
