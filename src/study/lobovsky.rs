@@ -18,7 +18,7 @@ use crate::particles::{Kind, Vector};
 use crate::scene::{Scene, SceneError, Shape};
 use crate::sim::{SimError, Simulation};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Water-level probes (name, x [m] from the back wall; TNL-SPH's measuretool configuration).
@@ -176,19 +176,7 @@ pub fn lobovsky(scene: Scene, stop: &AtomicBool) -> Result<LobovskyRun, SimError
         }
     };
     record(&sim);
-    let mut stopped = None;
-    let t_end = sim.scene.time.t_end;
-    while sim.t < t_end * (1.0 - 1e-12) {
-        if stop.load(Ordering::Relaxed) {
-            stopped = Some("interrupted".to_string());
-            break;
-        }
-        if let Err(e) = sim.step_once() {
-            stopped = Some(e.to_string());
-            break;
-        }
-        record(&sim);
-    }
+    let stopped = super::step_to_end(&mut sim, stop, &mut record);
     let scheme = sim.fluid.as_ref().map_or_else(String::new, |f| f.label());
     Ok(LobovskyRun {
         scheme,

@@ -12,7 +12,7 @@ use super::accuracy::Accuracy;
 use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::sim::{SimError, Simulation};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// One sample of a still-water run.
@@ -88,25 +88,15 @@ pub fn still_water<const D: usize>(
     let mut samples = vec![sample(&sim)];
     let mut peak_speed_ratio = 0.0f64;
     let mut next = interval;
-    let mut stopped = None;
-    let t_end = sim.scene.time.t_end;
-    while sim.t < t_end * (1.0 - 1e-12) {
-        if stop.load(Ordering::Relaxed) {
-            stopped = Some("interrupted".to_string());
-            break;
-        }
-        if let Err(e) = sim.step_once() {
-            stopped = Some(e.to_string());
-            break;
-        }
-        peak_speed_ratio = peak_speed_ratio.max(max_speed(&sim) / scale);
+    let stopped = super::step_to_end(&mut sim, stop, |sim| {
+        peak_speed_ratio = peak_speed_ratio.max(max_speed(sim) / scale);
         if sim.t >= next * (1.0 - 1e-9) {
-            samples.push(sample(&sim));
+            samples.push(sample(sim));
             while next <= sim.t * (1.0 + 1e-9) {
                 next += interval;
             }
         }
-    }
+    });
     if samples.last().is_some_and(|s| s.t < sim.t) {
         samples.push(sample(&sim));
     }
