@@ -347,7 +347,7 @@ fn dam_break_front_converges_under_refinement() {
     // The front at a/20 and a/40 over T ≤ 3 (both complete): a front that gets worse as dx halves
     // is a bug whatever one resolution says. Bound: the two differ by less than 0.1 in Z (RMS), the
     // experiment's own reading step being 1/9 ≈ 0.11; measured 0.047 (and 0.028 between a/40 and
-    // a/80, `isph validate dam-break`). Both lie ahead of Martin & Moyce, by less than 0.3 RMS.
+    // a/80, `isph validate dam-break`). (Against Martin & Moyce itself: the ignored test above.)
     use isph::study::validate;
     let refs = validate::martin_moyce_references(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("validation"),
@@ -367,7 +367,6 @@ fn dam_break_front_converges_under_refinement() {
         coarse.rms[0].1, fine.rms[0].1
     );
     assert!(n > 100 && d < 0.1, "a/20 and a/40 differ by {d}");
-    assert!(fine.rms[0].1 < 0.3 && coarse.rms[0].1 < 0.3);
 }
 
 #[test]

@@ -44,50 +44,43 @@ pub struct Measured {
 /// Reads the reference files from `dir` (validation/lobovsky2014): water levels per probe, then
 /// pressures per sensor.
 pub fn references(dir: &Path) -> Result<(Vec<Measured>, Vec<Measured>), String> {
-    let read = |files: &[&str]| -> Result<Vec<Reference>, String> {
-        files
+    let read = |table: &[(&'static str, &[&str])]| -> Result<Vec<Measured>, String> {
+        table
             .iter()
-            .map(|f| reference::read(&dir.join(f)))
+            .map(|(name, files)| {
+                Ok(Measured {
+                    name,
+                    references: files
+                        .iter()
+                        .map(|f| reference::read(&dir.join(f)))
+                        .collect::<Result<_, _>>()?,
+                })
+            })
             .collect()
     };
-    let levels = vec![
-        Measured {
-            name: "H1",
-            references: read(&["Fig16_WaterLevels_H1_2.csv"])?,
-        },
-        Measured {
-            name: "H2",
-            references: read(&["Fig16_WaterLevels_H2_3.csv", "Fig16_WaterLevels_H2_4.csv"])?,
-        },
-        Measured {
-            name: "H3",
-            references: read(&["Fig16_WaterLevels_H3_3.csv", "Fig16_WaterLevels_H3_4.csv"])?,
-        },
-        Measured {
-            name: "H4",
-            references: read(&["Fig16_WaterLevels_H4_4.csv", "Fig16_WaterLevels_H4_5.csv"])?,
-        },
-    ];
+    let levels = read(&[
+        ("H1", &["Fig16_WaterLevels_H1_2.csv"]),
+        (
+            "H2",
+            &["Fig16_WaterLevels_H2_3.csv", "Fig16_WaterLevels_H2_4.csv"],
+        ),
+        (
+            "H3",
+            &["Fig16_WaterLevels_H3_3.csv", "Fig16_WaterLevels_H3_4.csv"],
+        ),
+        (
+            "H4",
+            &["Fig16_WaterLevels_H4_4.csv", "Fig16_WaterLevels_H4_5.csv"],
+        ),
+    ])?;
     // The file headers name the sensors: _5 is sensor 1 (3 mm), _4 sensor 2 (15 mm), _2 sensor 3
     // (30 mm), _1 sensor 4 (80 mm); _3 is the lateral 2L.
-    let pressures = vec![
-        Measured {
-            name: "P1",
-            references: read(&["Fig18_peak_event_5_sensors_5.csv"])?,
-        },
-        Measured {
-            name: "P2",
-            references: read(&["Fig18_peak_event_5_sensors_4.csv"])?,
-        },
-        Measured {
-            name: "P3",
-            references: read(&["Fig18_peak_event_5_sensors_2.csv"])?,
-        },
-        Measured {
-            name: "P4",
-            references: read(&["Fig18_peak_event_5_sensors_1.csv"])?,
-        },
-    ];
+    let pressures = read(&[
+        ("P1", &["Fig18_peak_event_5_sensors_5.csv"]),
+        ("P2", &["Fig18_peak_event_5_sensors_4.csv"]),
+        ("P3", &["Fig18_peak_event_5_sensors_2.csv"]),
+        ("P4", &["Fig18_peak_event_5_sensors_1.csv"]),
+    ])?;
     Ok((levels, pressures))
 }
 
