@@ -10,7 +10,8 @@
 //!
 //! with sources
 //! - fluid: s_a = −V_a [ρ0 ∇·u*_a / Δt + α (ρ0 − ρ_a) / Δt²] (Cummins & Rudman 1999 for α = 0; the
-//!   linearised density-invariant form of Shao & Lo 2003 for α = 1; mixed as Asai et al. 2012);
+//!   linearised density-invariant form of Shao & Lo 2003 for α = 1; mixed as Asai et al. 2012),
+//!   with ρ_a completed by the surface-plane ghosts in rows next to the free surface;
 //! - wall: s_a = Σ_b K_ab ρ0 g·r_ab, which the hydrostatic extension p = ρ0 g·x + c satisfies exactly:
 //!   the Neumann condition ∂p/∂n = ρ0 g·n of a fixed wall (Adami et al. 2012's extrapolation, written
 //!   implicitly so the matrix stays symmetric).
@@ -73,6 +74,8 @@ pub struct PpeInput<'a, const D: usize> {
     pub dt: f64,
     /// Lattice factor of the Brookshaw Laplacian (the matrix is divided by it).
     pub laplacian_factor: f64,
+    /// Kernel sum of the ideal lattice, Σ_b V_b W_ab (summation densities are divided by it).
+    pub lattice_sum: f64,
 }
 
 /// Assembles the PPE.
@@ -112,27 +115,13 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
     let pinned = pin_floating_groups(parts, inp.pairs, &mut role, &particle_of);
     let planes = surface_planes(inp, &role);
     let laplacian = |r: f64| kernel.laplacian_factor(r) / inp.laplacian_factor;
-    // Weight of the ghost of particle c in the row of particle a: reflected across a's plane,
-    // K = −2 V_a V_c F(|x_a − x_c'|), zero when c lies beyond the plane or its ghost outside the
-    // support. `d` is x_c − x_a. A particle within a quarter spacing of the plane lies on it: it is
-    // its own image (a free-surface particle at p = 0), and a ghost beside it would count it twice.
+    // Weight of the ghost of particle c in the row of particle a, K = −2 V_a V_c F(|x_a − x_c'|)
+    // ([`ghost_distance`]). `d` is x_c − x_a.
     let ghost = |a: usize, c: usize, d: Vector<D>| -> f64 {
-        let Some((q, n)) = planes[a] else {
-            return 0.0;
-        };
-        if parts.kind[c] != Kind::Fluid {
-            return 0.0;
+        match ghost_distance(parts, inp.volume, planes[a], c, d, kernel.support()) {
+            Some(r) => -2.0 * inp.volume[a] * inp.volume[c] * laplacian(r),
+            None => 0.0,
         }
-        let height = (d - q).dot(&n);
-        let spacing = inp.volume[c].powf(1.0 / D as f64);
-        if height > -0.25 * spacing {
-            return 0.0;
-        }
-        let r = (d - n * (2.0 * height)).norm();
-        if r >= kernel.support() {
-            return 0.0;
-        }
-        -2.0 * inp.volume[a] * inp.volume[c] * laplacian(r)
     };
     let rows: Vec<(Vec<(usize, f64)>, f64)> = particle_of
         .par_iter()
@@ -172,19 +161,53 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             entries.sort_unstable_by_key(|e| e.0);
             let rhs = if parts.kind[a] == Kind::Fluid {
                 // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Next to a free
-                // surface only compression counts: there the summation density is low because the
-                // kernel support is cut, not because the fluid expanded, and counting that deficit would
-                // pull the surface in (the clamp of PCISPH and IISPH).
+                // surface the summation density is completed by the ghosts of the row's surface
+                // plane (the air side of the support filled as the Laplacian fills it), so a surface
+                // row lifted off the row below reads as expansion and is pulled back, and one pressed
+                // onto it reads as compression. Where no plane stands for the missing air, the cut
+                // support's deficit is not an expansion and only compression counts (the clamp of
+                // PCISPH and IISPH).
                 let rho0 = inp.rho0[a];
-                let deficit = rho0 - parts.rho[a];
-                let near_surface = inp.pairs.nl.of(a).iter().any(|&b| inp.surface[b as usize]);
-                let compression = if near_surface {
-                    deficit.min(0.0)
-                } else {
-                    deficit
+                let deficit = match planes[a] {
+                    Some(_) => {
+                        let mut ghosts = 0.0;
+                        inp.pairs.for_each(a, |c, r_ac, _| {
+                            if let Some(r) = ghost_distance(
+                                parts,
+                                inp.volume,
+                                planes[a],
+                                c,
+                                -r_ac,
+                                kernel.support(),
+                            ) {
+                                ghosts += parts.mass[c] * kernel.w(r);
+                            }
+                        });
+                        if let Some(r) = ghost_distance(
+                            parts,
+                            inp.volume,
+                            planes[a],
+                            a,
+                            Vector::<D>::zeros(),
+                            kernel.support(),
+                        ) {
+                            ghosts += parts.mass[a] * kernel.w(r);
+                        }
+                        rho0 - parts.rho[a] - ghosts / inp.lattice_sum
+                    }
+                    None => {
+                        let near_surface =
+                            inp.pairs.nl.of(a).iter().any(|&b| inp.surface[b as usize]);
+                        let deficit = rho0 - parts.rho[a];
+                        if near_surface {
+                            deficit.min(0.0)
+                        } else {
+                            deficit
+                        }
+                    }
                 };
                 -inp.volume[a]
-                    * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * compression / (inp.dt * inp.dt))
+                    * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * deficit / (inp.dt * inp.dt))
             } else {
                 wall_rhs
             };
@@ -281,6 +304,32 @@ fn surface_planes<const D: usize>(
             Some((q, n))
         })
         .collect()
+}
+
+/// Distance from particle a to the ghost of particle c reflected across a's surface plane `plane`
+/// (offset q and unit normal n, [`surface_planes`]), `d` = x_c − x_a: None when a has no plane, c is
+/// not fluid, c lies beyond the plane or within a quarter of its spacing of it (a particle on the
+/// plane is its own image, a free-surface particle at p = 0, and a ghost beside it would count it
+/// twice), or the ghost falls outside the kernel support `support`.
+fn ghost_distance<const D: usize>(
+    parts: &Particles<D>,
+    volume: &[f64],
+    plane: Option<(Vector<D>, Vector<D>)>,
+    c: usize,
+    d: Vector<D>,
+    support: f64,
+) -> Option<f64> {
+    let (q, n) = plane?;
+    if parts.kind[c] != Kind::Fluid {
+        return None;
+    }
+    let height = (d - q).dot(&n);
+    let spacing = volume[c].powf(1.0 / D as f64);
+    if height > -0.25 * spacing {
+        return None;
+    }
+    let r = (d - n * (2.0 * height)).norm();
+    (r < support).then_some(r)
 }
 
 /// Finds connected groups of unknowns with no Dirichlet neighbour and pins the highest particle of

@@ -53,6 +53,7 @@ impl<const D: usize> Fluid<D> {
             alpha: self.spec.alpha(),
             dt,
             laplacian_factor: self.laplacian_factor,
+            lattice_sum: self.lattice_sum,
         });
         let t_assembly = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();

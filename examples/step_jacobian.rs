@@ -1,0 +1,159 @@
+//! Linear stability of one time step about a state at rest: the Jacobian of the step map
+//! (positions and velocities of the fluid particles → the same after one step of fixed Δt),
+//! built by central differences, and its eigenvalues. A modulus above 1 is a mode that grows from
+//! round-off; its eigenvector says where it lives.
+//!
+//! `cargo run --release --example step_jacobian -- SCENE.toml [--set key=value ...]`
+
+use anyhow::{Context, Result};
+use faer::Mat;
+use faer::linalg::solvers::Eigen;
+use isph::particles::Kind;
+use isph::scene::Scene;
+use isph::sim::Simulation;
+use std::path::PathBuf;
+
+fn main() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let path: PathBuf = args
+        .next()
+        .context("usage: step_jacobian SCENE [--set k=v]...")?
+        .into();
+    let mut overrides = Vec::new();
+    while let Some(a) = args.next() {
+        if a == "--set" {
+            overrides.push(args.next().context("--set needs key=value")?);
+        }
+    }
+    let scene = Scene::load(&path, &overrides)?;
+    let probe = Simulation::<2>::new(scene.clone())?;
+    let dt = probe.next_dt();
+    let dx = scene.dx;
+    let fluid: Vec<usize> = (0..probe.particles.len())
+        .filter(|&i| probe.particles.kind[i] == Kind::Fluid)
+        .collect();
+    let n = 4 * fluid.len();
+    eprintln!(
+        "{} fluid particles, {n} unknowns, dt = {dt:.4e} s",
+        fluid.len()
+    );
+    // State in units of Δx and Δx/Δt.
+    let state = |sim: &Simulation<2>| -> Vec<f64> {
+        let mut z = Vec::with_capacity(n);
+        for &i in &fluid {
+            z.push(sim.particles.x[i][0] / dx);
+            z.push(sim.particles.x[i][1] / dx);
+            z.push(sim.particles.v[i][0] * dt / dx);
+            z.push(sim.particles.v[i][1] * dt / dx);
+        }
+        z
+    };
+    let step_from = |j: usize, eps: f64| -> Result<Vec<f64>> {
+        let mut sim = Simulation::<2>::new(scene.clone())?;
+        let i = fluid[j / 4];
+        match j % 4 {
+            0 => sim.particles.x[i][0] += eps * dx,
+            1 => sim.particles.x[i][1] += eps * dx,
+            2 => sim.particles.v[i][0] += eps * dx / dt,
+            _ => sim.particles.v[i][1] += eps * dx / dt,
+        }
+        sim.advance(dt)?;
+        Ok(state(&sim))
+    };
+    let eps = 1e-6;
+    let mut jac = Mat::<f64>::zeros(n, n);
+    for j in 0..n {
+        let plus = step_from(j, eps)?;
+        let minus = step_from(j, -eps)?;
+        for k in 0..n {
+            jac[(k, j)] = (plus[k] - minus[k]) / (2.0 * eps);
+        }
+    }
+    // The horizontally uniform vertical modes: rows of equal height moved (or pushed) together.
+    let mut heights: Vec<f64> = fluid.iter().map(|&i| probe.particles.x[i][1]).collect();
+    heights.sort_by(f64::total_cmp);
+    heights.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let row_of = |p: usize| {
+        heights
+            .iter()
+            .position(|&h| (h - probe.particles.x[fluid[p]][1]).abs() < 1e-9)
+            .unwrap_or(0)
+    };
+    let rows = heights.len();
+    let mut reduced = vec![vec![0.0; 2 * rows]; 2 * rows];
+    let mut count = vec![0.0; rows];
+    for p in 0..fluid.len() {
+        count[row_of(p)] += 1.0;
+    }
+    for pj in 0..fluid.len() {
+        for pk in 0..fluid.len() {
+            let (rj, rk) = (row_of(pj), row_of(pk));
+            for (cj, oj) in [(1, 0), (3, rows)] {
+                for (ck, ok) in [(1, 0), (3, rows)] {
+                    reduced[ok + rk][oj + rj] += jac[(4 * pk + ck, 4 * pj + cj)] / count[rk];
+                }
+            }
+        }
+    }
+    println!("row-uniform vertical block (top rows last; columns: ξ of rows, then v of rows):");
+    for (k, line) in reduced.iter().enumerate() {
+        let label = if k < rows { "ξ" } else { "v" };
+        let cells: Vec<String> = line
+            .iter()
+            .map(|v| {
+                if v.abs() < 5e-5 {
+                    "      .".into()
+                } else {
+                    format!("{v:+.4}")
+                }
+            })
+            .collect();
+        println!("  {label}{:<2} {}", k % rows, cells.join(" "));
+    }
+    let eig = Eigen::new_from_real(jac.as_ref()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let s = eig.S();
+    let mut order: Vec<usize> = (0..n).collect();
+    let modulus = |k: usize| s[k].norm();
+    order.sort_by(|&a, &b| modulus(b).total_cmp(&modulus(a)));
+    println!("largest |λ| (growth per second = ln|λ|/dt):");
+    for &k in order.iter().take(12) {
+        println!(
+            "  λ = {:+.8} {:+.8}i   |λ| = {:.8}   rate = {:+.3} /s",
+            s[k].re,
+            s[k].im,
+            modulus(k),
+            modulus(k).ln() / dt
+        );
+    }
+    // The leading eigenvector: per particle, the size of its position and velocity parts.
+    let lead = order[0];
+    let u = eig.U();
+    println!("leading mode (x, y, |ξ|, |v|) for particles with weight > 5 % of the largest:");
+    let weight: Vec<(f64, f64)> = (0..fluid.len())
+        .map(|p| {
+            let pos =
+                (u[(4 * p, lead)].norm().powi(2) + u[(4 * p + 1, lead)].norm().powi(2)).sqrt();
+            let vel =
+                (u[(4 * p + 2, lead)].norm().powi(2) + u[(4 * p + 3, lead)].norm().powi(2)).sqrt();
+            (pos, vel)
+        })
+        .collect();
+    let top = weight.iter().map(|w| w.0.max(w.1)).fold(0.0, f64::max);
+    for (p, &(pos, vel)) in weight.iter().enumerate() {
+        if pos.max(vel) > 0.05 * top {
+            let x = probe.particles.x[fluid[p]];
+            println!(
+                "  ({:.4}, {:.4})  ξ = {:.3} (x {:+.3}, y {:+.3})  v = {:.3} (x {:+.3}, y {:+.3})",
+                x[0],
+                x[1],
+                pos / top,
+                u[(4 * p, lead)].re / top,
+                u[(4 * p + 1, lead)].re / top,
+                vel / top,
+                u[(4 * p + 2, lead)].re / top,
+                u[(4 * p + 3, lead)].re / top
+            );
+        }
+    }
+    Ok(())
+}
