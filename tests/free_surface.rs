@@ -116,3 +116,54 @@ fn wcsph_still_water_stays_still_past_three_seconds() {
     let run = still_tank("wcsph", 3.2);
     assert!(run.last().speed_ratio < 5e-3, "{}", run.last().speed_ratio);
 }
+
+/// Mean height of the fluid particles that start in the top row, over their rest height, in Δx.
+fn top_row_lift(sim: &Simulation<2>, top: &[usize], rest: f64) -> f64 {
+    let mean = top.iter().map(|&i| sim.particles.x[i][1]).sum::<f64>() / top.len() as f64;
+    (mean - rest) / sim.scene.dx
+}
+
+// The cause of the still-water break-up (issue 12), tested directly: the top row lifted off the
+// row below is an expansion that incompressible flow does not allow, so the projection must take it
+// back. With the density term clamped to compression next to the surface nothing did, a lifted
+// row accelerated further up (an eigenvalue 1.009 per step of the linearised step,
+// `examples/step_jacobian`), and round-off grew ×18/s until the tank broke up at 15 s. Bound: the
+// density term relaxes a volume error by α per step (α = 0.05, Δt ≈ 1 ms: a time scale of 0.02 s),
+// so after 0.5 s, 25 of those, less than half the lift may remain — and it must not have grown.
+#[test]
+fn a_lifted_surface_row_settles_back() {
+    let mut sim = Simulation::<2>::new(scene(
+        "cases/tank_2d.toml",
+        &[
+            "bodies.0.shape.max=[0.25,0.2]",
+            "bodies.1.shape.max=[0.25,0.3]",
+            "domain.max=[0.3,0.4]",
+        ],
+    ))
+    .unwrap();
+    let fluid: Vec<usize> = (0..sim.particles.len())
+        .filter(|&i| sim.particles.kind[i] == Kind::Fluid)
+        .collect();
+    let rest = fluid
+        .iter()
+        .map(|&i| sim.particles.x[i][1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let top: Vec<usize> = fluid
+        .iter()
+        .copied()
+        .filter(|&i| (sim.particles.x[i][1] - rest).abs() < 1e-9)
+        .collect();
+    let lift = 0.05;
+    for &i in &top {
+        sim.particles.x[i][1] += lift * sim.scene.dx;
+    }
+    let mut largest = lift;
+    while sim.t < 0.5 {
+        sim.step_once().expect("step");
+        largest = largest.max(top_row_lift(&sim, &top, rest).abs());
+    }
+    let left = top_row_lift(&sim, &top, rest);
+    println!("top row lifted {lift} Δx: {left:+.4} Δx left after 0.5 s (largest {largest:.4} Δx)");
+    assert!(left.abs() < 0.5 * lift, "{left} Δx of {lift} Δx left");
+    assert!(largest <= lift * 1.01, "the lift grew to {largest} Δx");
+}
