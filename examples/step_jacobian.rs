@@ -95,20 +95,22 @@ fn main() -> Result<()> {
             }
         }
     }
-    println!("row-uniform vertical block (top rows last; columns: ξ of rows, then v of rows):");
-    for (k, line) in reduced.iter().enumerate() {
-        let label = if k < rows { "ξ" } else { "v" };
-        let cells: Vec<String> = line
-            .iter()
-            .map(|v| {
-                if v.abs() < 5e-5 {
-                    "      .".into()
-                } else {
-                    format!("{v:+.4}")
-                }
-            })
-            .collect();
-        println!("  {label}{:<2} {}", k % rows, cells.join(" "));
+    if std::env::var("STEP_JACOBIAN_BLOCK").is_ok() {
+        println!("row-uniform vertical block (top rows last; columns: ξ of rows, then v of rows):");
+        for (k, line) in reduced.iter().enumerate() {
+            let label = if k < rows { "ξ" } else { "v" };
+            let cells: Vec<String> = line
+                .iter()
+                .map(|v| {
+                    if v.abs() < 5e-5 {
+                        "      .".into()
+                    } else {
+                        format!("{v:+.4}")
+                    }
+                })
+                .collect();
+            println!("  {label}{:<2} {}", k % rows, cells.join(" "));
+        }
     }
     let eig = Eigen::new_from_real(jac.as_ref()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let s = eig.S();
@@ -116,7 +118,7 @@ fn main() -> Result<()> {
     let modulus = |k: usize| s[k].norm();
     order.sort_by(|&a, &b| modulus(b).total_cmp(&modulus(a)));
     println!("largest |λ| (growth per second = ln|λ|/dt):");
-    for &k in order.iter().take(12) {
+    for &k in order.iter().take(6) {
         println!(
             "  λ = {:+.8} {:+.8}i   |λ| = {:.8}   rate = {:+.3} /s",
             s[k].re,
@@ -125,33 +127,28 @@ fn main() -> Result<()> {
             modulus(k).ln() / dt
         );
     }
-    // The leading eigenvector: per particle, the size of its position and velocity parts.
-    let lead = order[0];
+    // The leading eigenvectors, row by row: the rms of their position and velocity parts.
     let u = eig.U();
-    println!("leading mode (x, y, |ξ|, |v|) for particles with weight > 5 % of the largest:");
-    let weight: Vec<(f64, f64)> = (0..fluid.len())
-        .map(|p| {
-            let pos =
-                (u[(4 * p, lead)].norm().powi(2) + u[(4 * p + 1, lead)].norm().powi(2)).sqrt();
-            let vel =
-                (u[(4 * p + 2, lead)].norm().powi(2) + u[(4 * p + 3, lead)].norm().powi(2)).sqrt();
-            (pos, vel)
-        })
-        .collect();
-    let top = weight.iter().map(|w| w.0.max(w.1)).fold(0.0, f64::max);
-    for (p, &(pos, vel)) in weight.iter().enumerate() {
-        if pos.max(vel) > 0.05 * top {
-            let x = probe.particles.x[fluid[p]];
+    for &lead in order.iter().take(2) {
+        println!(
+            "mode λ = {:+.6} {:+.6}i, by row (height, rms ξx, ξy, vx, vy; largest 1):",
+            s[lead].re, s[lead].im
+        );
+        let mut rms = vec![[0.0f64; 4]; rows];
+        for p in 0..fluid.len() {
+            for c in 0..4 {
+                rms[row_of(p)][c] += u[(4 * p + c, lead)].norm().powi(2) / count[row_of(p)];
+            }
+        }
+        let top = rms.iter().flatten().fold(0.0f64, |m, v| m.max(*v)).sqrt();
+        for (r, v) in rms.iter().enumerate().rev() {
             println!(
-                "  ({:.4}, {:.4})  ξ = {:.3} (x {:+.3}, y {:+.3})  v = {:.3} (x {:+.3}, y {:+.3})",
-                x[0],
-                x[1],
-                pos / top,
-                u[(4 * p, lead)].re / top,
-                u[(4 * p + 1, lead)].re / top,
-                vel / top,
-                u[(4 * p + 2, lead)].re / top,
-                u[(4 * p + 3, lead)].re / top
+                "  y = {:.4}  {:.3} {:.3} {:.3} {:.3}",
+                heights[r],
+                v[0].sqrt() / top,
+                v[1].sqrt() / top,
+                v[2].sqrt() / top,
+                v[3].sqrt() / top
             );
         }
     }
