@@ -509,8 +509,11 @@ impl<const D: usize> Simulation<D> {
         frames += 1;
         let mut next_output = interval;
         let mut last_frame_step = self.step;
+        // The last state that passed the checks, as the frame that would show it: positions and
+        // every module's fields (temperature, surface flags …) of one step, not the particles of
+        // step n − 1 beside the temperatures of the failed step n.
         let mut last_good = self.particles.clone();
-        let (mut last_t, mut last_step) = (self.t, self.step);
+        let mut last_good_frame = self.frame();
         let status = loop {
             if stop.load(Ordering::Relaxed) {
                 break Status::Interrupted;
@@ -527,11 +530,12 @@ impl<const D: usize> Simulation<D> {
                 Err(SimError::Output(e)) => return Err(SimError::Output(e)),
                 Err(e) => {
                     // Hand over the last state that passed the checks, unless it is already out.
-                    if last_step != last_frame_step {
-                        self.particles = last_good;
-                        self.t = last_t;
-                        self.step = last_step;
-                        observer.frame(&self.frame())?;
+                    // (The modules keep the failed step's fields; the particles, time and step go back.)
+                    self.particles = last_good;
+                    self.t = last_good_frame.t;
+                    self.step = last_good_frame.step;
+                    if last_good_frame.step != last_frame_step {
+                        observer.frame(&last_good_frame)?;
                         frames += 1;
                     }
                     break Status::Failed(e.to_string());
@@ -546,7 +550,7 @@ impl<const D: usize> Simulation<D> {
                 }
             }
             last_good.clone_from(&self.particles);
-            (last_t, last_step) = (self.t, self.step);
+            last_good_frame = self.frame();
         };
         if matches!(status, Status::Completed | Status::Interrupted) && last_frame_step != self.step
         {

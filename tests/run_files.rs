@@ -236,3 +236,99 @@ fn vtk_export_decodes_to_the_frame() {
         other => panic!("body field {other:?}"),
     }
 }
+
+/// Keeps every frame it is handed.
+#[derive(Default)]
+struct KeepFrames(Vec<Frame>);
+
+impl Observer for KeepFrames {
+    fn frame(&mut self, frame: &Frame) -> Result<(), isph::output::OutputError> {
+        self.0.push(frame.clone());
+        Ok(())
+    }
+    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), isph::output::OutputError> {
+        Ok(())
+    }
+}
+
+/// A hot and a cold block of water side by side, pushed out of the top of the domain by gravity
+/// pointing up: conduction changes every temperature each step, and the run fails when the water
+/// leaves the domain.
+fn escaping_hot_and_cold_water(overrides: &[&str]) -> Scene {
+    let text = r#"
+name = "escape"
+dim = 2
+dx = 0.01
+gravity = [0.0, 9.81]
+[domain]
+min = [-0.05, -0.05]
+max = [0.3, 0.3]
+[time]
+t_end = 0.4
+output_interval = 0.1
+[[materials]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+[[bodies]]
+name = "hot"
+kind = "fluid"
+material = "water"
+shape = { type = "box", min = [0.1, 0.1], max = [0.15, 0.2] }
+[[bodies]]
+name = "cold"
+kind = "fluid"
+material = "water"
+shape = { type = "box", min = [0.15, 0.1], max = [0.2, 0.2] }
+[fluid]
+scheme = "ppe"
+[thermal]
+[[thermal.materials]]
+material = "water"
+conductivity = 100.0
+specific_heat = 1000.0
+[[thermal.bodies]]
+body = "hot"
+initial = 400.0
+[[thermal.bodies]]
+body = "cold"
+initial = 300.0
+"#;
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scene::parse(text, "escape", &o).expect("escape scene")
+}
+
+// Issue 13: the state handed over after a failed state check must be one state — positions,
+// velocities and every module's fields of the same step. Reference: the same scene stopped cleanly
+// at that step (runs are deterministic to the bit).
+#[test]
+fn the_frame_after_a_failure_is_the_last_good_state_of_every_module() {
+    let mut failing = Simulation::<2>::new(escaping_hot_and_cold_water(&[])).unwrap();
+    let mut frames = KeepFrames::default();
+    let out = failing.run(&mut frames, &AtomicBool::new(false)).unwrap();
+    assert!(
+        matches!(&out.status, Status::Failed(m) if m.contains("left the domain")),
+        "{:?}",
+        out.status
+    );
+    let last = frames.0.last().expect("frames");
+    assert_eq!(
+        last.step, out.steps,
+        "the outcome and the last frame disagree"
+    );
+    let steps = format!("time.max_steps={}", last.step);
+    let mut clean = Simulation::<2>::new(escaping_hot_and_cold_water(&[&steps])).unwrap();
+    let mut reference = KeepFrames::default();
+    let out = clean.run(&mut reference, &AtomicBool::new(false)).unwrap();
+    assert_eq!(out.status, Status::Completed, "{:?}", out.status);
+    let expected = reference.0.last().expect("frames");
+    assert_eq!(expected.step, last.step);
+    for ((name, got), (_, want)) in last.fields.iter().zip(&expected.fields) {
+        assert!(
+            got == want,
+            "field {name} of step {} is not that step's",
+            last.step
+        );
+    }
+    assert_eq!(last.fields.len(), expected.fields.len());
+}
