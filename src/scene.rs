@@ -118,6 +118,9 @@ pub struct Scene {
     /// Reference solution the accuracy of a run is measured against.
     #[serde(default)]
     pub reference: Option<ReferenceSpec>,
+    /// Uniform body forces on named bodies ([`crate::models::BodyForce`]).
+    #[serde(default)]
+    pub body_forces: Vec<crate::models::BodyForceSpec>,
 }
 
 /// The simulation box.
@@ -437,6 +440,30 @@ impl Scene {
                     &m.name,
                     "material names must be unique",
                 ));
+            }
+        }
+        if !self.body_forces.is_empty() && self.fluid.is_none() {
+            return Err(SceneError::invalid(
+                "body_forces",
+                self.body_forces.len(),
+                "act on fluid particles: the scene needs a [fluid] table",
+            ));
+        }
+        for (i, f) in self.body_forces.iter().enumerate() {
+            vector(
+                &format!("body_forces[{i}].acceleration"),
+                &f.acceleration,
+                self.dim,
+            )?;
+            for name in &f.bodies {
+                if !self.bodies.iter().any(|b| &b.name == name) {
+                    let names: Vec<&str> = self.bodies.iter().map(|b| b.name.as_str()).collect();
+                    return Err(SceneError::invalid(
+                        format!("body_forces[{i}].bodies"),
+                        name,
+                        format!("must name a body, one of {names:?}"),
+                    ));
+                }
             }
         }
         if self.bodies.is_empty() {

@@ -6,6 +6,7 @@ use crate::dem::Dem;
 use crate::fluid::Fluid;
 use crate::geometry;
 use crate::kernel::Kernel;
+use crate::models::{BodyForce, Loads};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::operators::Pairs;
 use crate::output::{Frame, OutputError};
@@ -192,6 +193,10 @@ pub struct Simulation<const D: usize> {
     pub reference_speed: f64,
     /// Lone fluid particles taken out after leaving the domain ([`Simulation::remove_lone_escapers`]).
     pub removed: usize,
+    /// The step's loads (body forces, the DEM drag reaction) that the fluid's predictor reads.
+    pub loads: Loads<D>,
+    /// The scene's `[[body_forces]]`.
+    body_forces: Vec<BodyForce<D>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -218,6 +223,12 @@ impl<const D: usize> Simulation<D> {
                 }
             }
         }
+        let body_names: Vec<&str> = scene.bodies.iter().map(|b| b.name.as_str()).collect();
+        let body_forces = scene
+            .body_forces
+            .iter()
+            .map(|f| BodyForce::new(f, &body_names))
+            .collect();
         let fluid = scene
             .fluid
             .clone()
@@ -250,6 +261,8 @@ impl<const D: usize> Simulation<D> {
             dem,
             reference_speed: speed,
             removed: 0,
+            loads: Loads::default(),
+            body_forces,
         })
     }
 
@@ -357,10 +370,14 @@ impl<const D: usize> Simulation<D> {
             kernel: &self.kernel,
             domain: &self.domain,
         };
+        self.loads.reset(self.particles.len());
+        for force in &self.body_forces {
+            force.apply(&self.particles, &mut self.loads);
+        }
         if let Some(dem) = &mut self.dem {
             let report = match &mut self.fluid {
                 Some(fluid) => {
-                    // Two-way coupling: the grains' drag reaction becomes the fluid's body force.
+                    // Two-way coupling: the grains' drag reaction is a load on the fluid.
                     let mut reaction = vec![crate::particles::Vector::<D>::zeros(); x0.len()];
                     let fields = crate::dem::fluid::FluidFields {
                         rho0: &fluid.rho0,
@@ -373,7 +390,7 @@ impl<const D: usize> Simulation<D> {
                         dt,
                         Some((&fields, &mut reaction)),
                     );
-                    fluid.external_acceleration = reaction;
+                    self.loads.add_acceleration(&reaction);
                     report
                 }
                 None => dem.step(&mut self.particles, &pairs, dt, None),
@@ -382,7 +399,7 @@ impl<const D: usize> Simulation<D> {
             merge(&mut record, report);
         }
         if let Some(fluid) = &mut self.fluid {
-            let report = fluid.step(&mut self.particles, &pairs, dt)?;
+            let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt)?;
             merge(&mut record, report);
         }
         if let Some(thermal) = &mut self.thermal {

@@ -19,9 +19,17 @@ pub struct Limit {
 pub const DEFAULT_CFL: f64 = 0.2;
 
 /// Reference velocity for the CFL limit before the flow has developed: the larger of the fastest
-/// initial particle and the free-fall speed √(2 g H) over the fluid's height H.
+/// initial particle and the free-fall speed √(2 g H) over the fluid's height H, g the magnitudes
+/// of gravity and the `[[body_forces]]` added.
 pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f64 {
-    let g: f64 = scene.gravity().iter().map(|c| c * c).sum::<f64>().sqrt();
+    // Gravity and the body forces, each as strong as it may be in any direction.
+    let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let g = norm(&scene.gravity())
+        + scene
+            .body_forces
+            .iter()
+            .map(|f| norm(&f.acceleration))
+            .sum::<f64>();
     let height = crate::geometry::fluid_height(parts) + scene.dx;
     let v0 = (0..parts.len())
         .filter(|&i| parts.kind[i] == Kind::Fluid)

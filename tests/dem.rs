@@ -478,11 +478,10 @@ fn grain_settles_in_a_viscous_liquid_at_the_stokes_velocity() {
             .iter()
             .map(|v| v.as_f64().unwrap())
             .collect();
-        let fluid = sim.fluid.as_ref().unwrap();
         let reaction: Vec<f64> = (0..3)
             .map(|k| {
                 (0..sim.particles.len())
-                    .map(|a| sim.particles.mass[a] * fluid.external_acceleration[a][k])
+                    .map(|a| sim.particles.mass[a] * sim.loads.acceleration[a][k])
                     .sum()
             })
             .collect();

@@ -414,3 +414,71 @@ scheme = "ppe"
         other => panic!("a block of water leaving must stop the run: {other:?}"),
     }
 }
+
+// Loads add, never overwrite (issue 13): two `[[body_forces]]` on a periodic box of water with no
+// gravity and no walls. Uniform acceleration of a uniform block is divergence-free, so the
+// projection adds no pressure and every particle must follow Newton's second law,
+// u(t) = (a1 + a2) t, to round-off.
+#[test]
+fn two_body_forces_act_at_once() {
+    let text = r#"
+name = "pushed"
+dim = 2
+dx = 0.01
+gravity = [0.0, 0.0]
+[domain]
+min = [0.0, 0.0]
+max = [0.1, 0.1]
+periodic = [true, true]
+[time]
+t_end = 0.05
+output_interval = 0.05
+dt = 1.0e-3
+[[materials]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+[[bodies]]
+name = "water"
+kind = "fluid"
+material = "water"
+shape = { type = "box", min = [0.0, 0.0], max = [0.1, 0.1] }
+[fluid]
+scheme = "ppe"
+free_surface = false
+[[body_forces]]
+bodies = ["water"]
+acceleration = [1.0, 0.0]
+[[body_forces]]
+bodies = ["water"]
+acceleration = [0.5, 0.25]
+"#;
+    let scene = Scene::parse(text, "pushed", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let out = sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+    assert_eq!(out.status, Status::Completed, "{:?}", out.status);
+    let expected = [1.5 * sim.t, 0.25 * sim.t];
+    let worst = (0..sim.particles.len())
+        .flat_map(|a| (0..2).map(move |k| (a, k)))
+        .map(|(a, k)| (sim.particles.v[a][k] - expected[k]).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "u = {:?} after {} s, worst deviation {worst:.2e} m/s",
+        sim.particles.v[0], sim.t
+    );
+    assert!(worst < 1e-9 * expected[0], "worst deviation {worst} m/s");
+    // A force on a body that does not exist, or without a fluid, is a scene error.
+    let bad = text.replace(
+        r#"bodies = ["water"]
+acceleration = [0.5, 0.25]"#,
+        r#"bodies = ["oil"]
+acceleration = [0.5, 0.25]"#,
+    );
+    let err = Scene::parse(&bad, "pushed", &[])
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("body_forces[1].bodies"), "{err}");
+}

@@ -44,6 +44,7 @@
 //! unbounded stiffness.
 
 use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem, kick};
+use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use crate::sim::SimError;
@@ -61,6 +62,7 @@ impl<const D: usize> Fluid<D> {
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
+        loads: &Loads<D>,
         dt: f64,
     ) -> Result<serde_json::Value, SimError> {
         let n = parts.len();
@@ -72,7 +74,7 @@ impl<const D: usize> Fluid<D> {
         self.summation_density(parts, pairs);
         let volume = self.rest_volumes(parts);
         let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
-        let u_star = self.predictor(parts, pairs, dt);
+        let u_star = self.predictor(parts, pairs, loads, dt);
         let correction = self.correction(parts, pairs, &volume);
         let stiffness = self.stiffness(parts, pairs, dt);
 

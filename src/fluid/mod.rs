@@ -360,6 +360,7 @@ impl FluidSpec {
 }
 
 use crate::kernel::Kernel;
+use crate::models::Loads;
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
 use crate::scene::Scene;
@@ -419,9 +420,6 @@ pub struct Fluid<const D: usize> {
     /// ρ0 and μ per particle (from its material).
     pub(crate) rho0: Vec<f64>,
     pub(crate) mu: Vec<f64>,
-    /// Body force per unit mass besides gravity for the next step [m/s²] (the reaction of the
-    /// grains' drag); added in the predictor of every scheme.
-    pub external_acceleration: Vec<Vector<D>>,
     /// Velocity above which the run stops [m/s].
     pub velocity_bound: f64,
     /// Velocity scale of the artificial viscosity [m/s]: the reference speed, or c0 for `wcsph`.
@@ -480,7 +478,6 @@ impl<const D: usize> Fluid<D> {
             solver,
             rho0,
             mu,
-            external_acceleration: vec![Vector::<D>::zeros(); parts.len()],
             velocity_bound,
             velocity_scale: if sound_speed > 0.0 {
                 sound_speed
@@ -518,12 +515,13 @@ impl<const D: usize> Fluid<D> {
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
+        loads: &Loads<D>,
         dt: f64,
     ) -> Result<serde_json::Value, SimError> {
         match self.spec.scheme {
-            SchemeKind::Ppe => self.step_projection(parts, pairs, dt),
-            SchemeKind::Homogenise => self.step_homogenise(parts, pairs, dt),
-            SchemeKind::Wcsph => self.step_wcsph(parts, pairs, dt),
+            SchemeKind::Ppe => self.step_projection(parts, pairs, loads, dt),
+            SchemeKind::Homogenise => self.step_homogenise(parts, pairs, loads, dt),
+            SchemeKind::Wcsph => self.step_wcsph(parts, pairs, loads, dt),
         }
     }
 
@@ -631,7 +629,13 @@ impl<const D: usize> Fluid<D> {
     /// for viscosity. Boundary entries hold Δt g: in the projection's ∇·u* the walls move with the
     /// fluid's gravity step, because their PPE rows impose ∂p/∂n = ρ0 g·n, which already balances
     /// gravity at the wall.
-    fn predictor(&self, parts: &Particles<D>, pairs: &Pairs<D>, dt: f64) -> Vec<Vector<D>> {
+    fn predictor(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        loads: &Loads<D>,
+        dt: f64,
+    ) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
         let av = self.spec.artificial_viscosity();
         let wall_u = self.wall_velocity(parts, pairs);
@@ -672,7 +676,12 @@ impl<const D: usize> Fluid<D> {
                         visc -= kernel.grad(&r_ab, r) * (parts.mass[b] * pi_ab);
                     }
                 });
-                parts.v[a] + (visc + self.gravity + self.external_acceleration[a]) * dt
+                let load = loads
+                    .acceleration
+                    .get(a)
+                    .copied()
+                    .unwrap_or(Vector::<D>::zeros());
+                parts.v[a] + (visc + self.gravity + load) * dt
             })
             .collect()
     }

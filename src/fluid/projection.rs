@@ -3,6 +3,7 @@
 //! u = u* − Δt ∇p/ρ0, positions x += Δt (uⁿ + uⁿ⁺¹)/2, shifting.
 
 use super::{Fluid, GradientKind, PositionUpdate, StepEnd, divergence, kick, ppe};
+use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::Particles;
 use crate::sim::SimError;
@@ -14,6 +15,7 @@ impl<const D: usize> Fluid<D> {
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
+        loads: &Loads<D>,
         dt: f64,
     ) -> Result<serde_json::Value, SimError> {
         let t_start = Instant::now();
@@ -21,7 +23,7 @@ impl<const D: usize> Fluid<D> {
         self.summation_density(parts, pairs);
         let volume = self.rest_volumes(parts);
         let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
-        let u_star = self.predictor(parts, pairs, dt);
+        let u_star = self.predictor(parts, pairs, loads, dt);
         let correction = self.correction(parts, pairs, &volume);
         // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
         // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched

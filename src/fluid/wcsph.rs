@@ -18,6 +18,7 @@
 //! water starts in equilibrium instead of in free fall.
 
 use super::{Fluid, PositionUpdate, StepEnd, kick};
+use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use crate::sim::SimError;
@@ -64,6 +65,7 @@ impl<const D: usize> Fluid<D> {
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
+        loads: &Loads<D>,
         dt: f64,
     ) -> Result<serde_json::Value, SimError> {
         if !self.initialised {
@@ -92,7 +94,7 @@ impl<const D: usize> Fluid<D> {
             .collect();
         let rest_volume = self.rest_volumes(parts);
         let (surface, near_surface, normal) = self.free_surface(parts, pairs, &rest_volume);
-        let u_star = self.predictor(parts, pairs, dt);
+        let u_star = self.predictor(parts, pairs, loads, dt);
         let accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
         let velocity = kick(parts, &u_star, &accel, dt);
         // Continuity with the kicked velocity uⁿ⁺¹: with uⁿ the acoustic pair (ρ, u) would be

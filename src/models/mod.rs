@@ -1,0 +1,34 @@
+//! Body forces and sources: models that add loads to particles each step.
+//!
+//! Every step [`Loads`] starts at zero; couplings (the DEM drag reaction) and models
+//! ([`BodyForce`]) add to it, and each pressure scheme's predictor reads the sum. Loads add, never
+//! overwrite, so any number of forces act at once.
+
+mod body_force;
+
+pub use body_force::{BodyForce, BodyForceSpec};
+
+use crate::particles::Vector;
+
+/// The loads of one step, per particle.
+#[derive(Debug, Clone, Default)]
+pub struct Loads<const D: usize> {
+    /// Acceleration [m/s²] beyond gravity and the fluid's own pressure and viscous forces.
+    pub acceleration: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Loads<D> {
+    /// Zero loads for `n` particles (the start of a step).
+    pub fn reset(&mut self, n: usize) {
+        self.acceleration.clear();
+        self.acceleration.resize(n, Vector::<D>::zeros());
+    }
+
+    /// Adds a per-particle acceleration field (entries past the loads' length are an error of the
+    /// caller and ignored).
+    pub fn add_acceleration(&mut self, field: &[Vector<D>]) {
+        for (sum, a) in self.acceleration.iter_mut().zip(field) {
+            *sum += a;
+        }
+    }
+}
