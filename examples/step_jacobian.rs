@@ -3,7 +3,9 @@
 //! built by central differences, and its eigenvalues. A modulus above 1 is a mode that grows from
 //! round-off; its eigenvector says where it lives.
 //!
-//! `cargo run --release --example step_jacobian -- SCENE.toml [--set key=value ...]`
+//! `cargo run --release --example step_jacobian -- SCENE.toml [--set key=value ...]` (2-D scenes; e.g.
+//! `cases/tank_periodic_2d.toml --set fluid.shifting=false`: shifting scales with |u| and has no
+//! derivative at rest). `STEP_JACOBIAN_BLOCK=1` also prints the row-uniform vertical block.
 
 use anyhow::{Context, Result};
 use faer::Mat;
@@ -26,6 +28,11 @@ fn main() -> Result<()> {
         }
     }
     let scene = Scene::load(&path, &overrides)?;
+    anyhow::ensure!(
+        scene.dim == 2,
+        "step_jacobian takes 2-D scenes (dim = {})",
+        scene.dim
+    );
     let probe = Simulation::<2>::new(scene.clone())?;
     let dt = probe.next_dt();
     let dx = scene.dx;
