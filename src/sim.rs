@@ -9,7 +9,7 @@ use crate::kernel::Kernel;
 use crate::models::{BodyForce, Loads};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::operators::Pairs;
-use crate::output::{Frame, OutputError};
+use crate::output::{Frame, OutputError, merge_report};
 use crate::particles::Particles;
 use crate::scene::{Scene, SceneError};
 use crate::thermal::Thermal;
@@ -42,15 +42,9 @@ pub enum SimError {
         /// Step.
         step: u64,
     },
-    /// The pressure solve failed.
-    #[error("pressure solve failed (step dt = {t_step:.3e} s): {source}")]
-    Solver {
-        /// The step being taken.
-        t_step: f64,
-        /// Solver error.
-        #[source]
-        source: isph_solvers::SolveError,
-    },
+    /// The fluid step failed (pressure solve, velocity bound).
+    #[error(transparent)]
+    Fluid(#[from] crate::fluid::FluidError),
     /// The thermal step failed.
     #[error("at t = {t:.6e} s: {source}")]
     Thermal {
@@ -68,20 +62,6 @@ pub enum SimError {
         /// What failed.
         #[source]
         source: crate::dem::DemError,
-    },
-    /// A fluid particle moved faster than the velocity bound.
-    #[error(
-        "particle {particle} at {position:?} reached speed {speed:.4e} m/s, beyond the bound {bound:.4e} m/s (fluid.velocity_bound)"
-    )]
-    VelocityBound {
-        /// Particle id.
-        particle: usize,
-        /// Its position.
-        position: Vec<f64>,
-        /// Its speed.
-        speed: f64,
-        /// The bound.
-        bound: f64,
     },
     /// A particle left the domain.
     #[error(
@@ -157,13 +137,6 @@ impl Observer for Discard {
     }
     fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), OutputError> {
         Ok(())
-    }
-}
-
-/// Adds the fields of `extra` (an object) to `record`.
-pub(crate) fn merge(record: &mut serde_json::Value, extra: serde_json::Value) {
-    if let (Some(r), serde_json::Value::Object(e)) = (record.as_object_mut(), extra) {
-        r.extend(e);
     }
 }
 
@@ -396,17 +369,17 @@ impl<const D: usize> Simulation<D> {
                 None => dem.step(&mut self.particles, &pairs, dt, None),
             }
             .map_err(|source| SimError::Dem { t: self.t, source })?;
-            merge(&mut record, report);
+            merge_report(&mut record, report);
         }
         if let Some(fluid) = &mut self.fluid {
             let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt)?;
-            merge(&mut record, report);
+            merge_report(&mut record, report);
         }
         if let Some(thermal) = &mut self.thermal {
             let report = thermal
                 .step(&mut self.particles, &pairs, dt)
                 .map_err(|source| SimError::Thermal { t: self.t, source })?;
-            merge(&mut record, report);
+            merge_report(&mut record, report);
         }
         for x in &mut self.particles.x {
             self.domain.wrap(x);

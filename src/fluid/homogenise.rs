@@ -43,11 +43,11 @@
 //! at no less than its ideal-lattice value, so a particle with few neighbours is not given an
 //! unbounded stiffness.
 
+use super::FluidError;
 use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use crate::sim::SimError;
 use rayon::prelude::*;
 
 /// Pressure updates every step takes, converged or not: a stale warm-start pressure would keep
@@ -64,7 +64,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<serde_json::Value, FluidError> {
         let n = parts.len();
         let kernel = pairs.kernel;
         if !self.initialised {
@@ -197,7 +197,7 @@ impl<const D: usize> Fluid<D> {
                 iterations,
             },
         )?;
-        crate::sim::merge(
+        crate::output::merge_report(
             &mut report,
             serde_json::json!({
                 "homogenise_converged": converged,

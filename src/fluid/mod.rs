@@ -39,6 +39,34 @@ use crate::scene::SceneError;
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use serde::{Deserialize, Serialize};
 
+/// Why a fluid step failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FluidError {
+    /// The pressure solve failed.
+    #[error("pressure solve failed (step dt = {t_step:.3e} s): {source}")]
+    Solver {
+        /// The step being taken.
+        t_step: f64,
+        /// Solver error.
+        #[source]
+        source: isph_solvers::SolveError,
+    },
+    /// A fluid particle moved faster than the velocity bound.
+    #[error(
+        "particle {particle} at {position:?} reached speed {speed:.4e} m/s, beyond the bound {bound:.4e} m/s (fluid.velocity_bound)"
+    )]
+    VelocityBound {
+        /// Particle id.
+        particle: usize,
+        /// Its position.
+        position: Vec<f64>,
+        /// Its speed.
+        speed: f64,
+        /// The bound.
+        bound: f64,
+    },
+}
+
 /// Pressure scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -364,7 +392,6 @@ use crate::models::Loads;
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
 use crate::scene::Scene;
-use crate::sim::SimError;
 use rayon::prelude::*;
 
 /// Kernel-gradient correction matrix of one particle.
@@ -517,7 +544,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<serde_json::Value, FluidError> {
         match self.spec.scheme {
             SchemeKind::Ppe => self.step_projection(parts, pairs, loads, dt),
             SchemeKind::Homogenise => self.step_homogenise(parts, pairs, loads, dt),
@@ -856,7 +883,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         dt: f64,
         end: StepEnd<D>,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<serde_json::Value, FluidError> {
         let n = parts.len();
         let v_new: Vec<Vector<D>> = (0..n)
             .into_par_iter()
@@ -916,7 +943,7 @@ impl<const D: usize> Fluid<D> {
         self.surface = end.surface;
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid && parts.v[a].norm() > self.velocity_bound {
-                return Err(SimError::VelocityBound {
+                return Err(FluidError::VelocityBound {
                     particle: a,
                     position: parts.x[a].iter().copied().collect(),
                     speed: parts.v[a].norm(),

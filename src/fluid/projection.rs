@@ -2,11 +2,11 @@
 //! the pressure Poisson equation of [`super::ppe`] solved by the scene's linear solver, corrector
 //! u = u* − Δt ∇p/ρ0, positions x += Δt (uⁿ + uⁿ⁺¹)/2, shifting.
 
+use super::FluidError;
 use super::{Fluid, GradientKind, PositionUpdate, StepEnd, divergence, kick, ppe};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::Particles;
-use crate::sim::SimError;
 use std::time::Instant;
 
 impl<const D: usize> Fluid<D> {
@@ -17,7 +17,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<serde_json::Value, FluidError> {
         let t_start = Instant::now();
         let n = parts.len();
         self.summation_density(parts, pairs);
@@ -63,7 +63,7 @@ impl<const D: usize> Fluid<D> {
         let stats = self
             .solver
             .solve(&sys.a, &sys.b, &mut p)
-            .map_err(|e| SimError::Solver {
+            .map_err(|e| FluidError::Solver {
                 t_step: dt,
                 source: e,
             })?;
@@ -122,7 +122,7 @@ impl<const D: usize> Fluid<D> {
             },
         )?;
         let t_rest = t_pre + t2.elapsed().as_secs_f64();
-        crate::sim::merge(
+        crate::output::merge_report(
             &mut report,
             serde_json::json!({
                 "unknowns": stats.unknowns,

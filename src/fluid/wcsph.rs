@@ -17,11 +17,11 @@
 //! scene's flow field) plus the hydrostatic pressure below the top of each fluid body, so that still
 //! water starts in equilibrium instead of in free fall.
 
+use super::FluidError;
 use super::{Fluid, PositionUpdate, StepEnd, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use crate::sim::SimError;
 use rayon::prelude::*;
 
 /// Polytropic exponent of the Tait equation (Monaghan 1994).
@@ -67,7 +67,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<serde_json::Value, FluidError> {
         if !self.initialised {
             self.initialise_wcsph(parts);
         }
