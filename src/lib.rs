@@ -12,6 +12,7 @@ pub mod dem;
 pub mod fluid;
 pub mod geometry;
 pub mod kernel;
+pub mod linalg;
 pub mod models;
 pub mod neighbours;
 pub mod operators;

@@ -35,8 +35,8 @@ pub mod shifting;
 pub mod surface;
 pub mod wcsph;
 
+pub use crate::linalg::SolverKind;
 use crate::scene::SceneError;
-use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use serde::{Deserialize, Serialize};
 
 /// Why a fluid step failed.
@@ -87,35 +87,6 @@ impl SchemeKind {
             SchemeKind::Ppe => "ppe",
             SchemeKind::Homogenise => "homogenise",
             SchemeKind::Wcsph => "wcsph",
-        }
-    }
-}
-
-/// Linear solver of the pressure Poisson equation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum SolverKind {
-    /// faer sparse Cholesky.
-    #[default]
-    Cholesky,
-    /// Conjugate gradients, Jacobi preconditioner.
-    PcgJacobi,
-    /// Conjugate gradients, IC(0) preconditioner.
-    PcgIc0,
-}
-
-impl SolverKind {
-    /// The solver object, with `tolerance` and `max_iterations` for the iterative ones.
-    pub fn build(self, tolerance: f64, max_iterations: usize) -> Box<dyn LinearSolver> {
-        let pcg = |p| {
-            let mut s = Pcg::new(p, tolerance);
-            s.max_iterations = max_iterations;
-            Box::new(s) as Box<dyn LinearSolver>
-        };
-        match self {
-            SolverKind::Cholesky => Box::new(Cholesky::new()),
-            SolverKind::PcgJacobi => pcg(Preconditioner::Jacobi),
-            SolverKind::PcgIc0 => pcg(Preconditioner::Ic0),
         }
     }
 }
@@ -431,7 +402,7 @@ pub struct Fluid<const D: usize> {
     /// Settings from the scene.
     pub spec: FluidSpec,
     gravity: Vector<D>,
-    solver: Box<dyn LinearSolver>,
+    solver: Box<dyn isph_solvers::LinearSolver>,
     /// Σ_b V_b W_ab on the ideal lattice (summation densities are divided by it).
     pub(crate) lattice_sum: f64,
     /// ∇·r of an interior particle on the ideal lattice (D × the gradient moment).

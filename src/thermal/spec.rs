@@ -2,7 +2,7 @@
 //! sources and boundary conditions.
 
 use super::enthalpy::{Conductivity, Phase};
-use crate::fluid::SolverKind;
+use crate::linalg::SolverKind;
 use crate::scene::{Scene, SceneError, Shape, positive};
 use serde::{Deserialize, Serialize};
 
