@@ -92,6 +92,23 @@ pub fn lattice_laplacian_moment<const D: usize>(kernel: &Kernel<D>, dx: f64) -> 
         / D as f64
 }
 
+/// The moment L_a = Σ_b V_b (x_b − x_a) ⊗ ∇_a W_ab over the neighbours b for which `volume(b)` gives
+/// a volume (Bonet & Lok 1999, eq. 46); I for a lattice interior, and its inverse transpose
+/// corrects the kernel gradient ([`gradient_correction`]).
+pub fn gradient_moment<const D: usize>(
+    pairs: &Pairs<D>,
+    a: usize,
+    volume: impl Fn(usize) -> Option<f64>,
+) -> SMatrix<f64, D, D> {
+    let mut l = SMatrix::<f64, D, D>::zeros();
+    pairs.for_each(a, |b, r_ab, r| {
+        if let Some(v) = volume(b) {
+            l += (-r_ab) * pairs.kernel.grad(&r_ab, r).transpose() * v;
+        }
+    });
+    l
+}
+
 /// Kernel-gradient correction (Bonet & Lok 1999, eq. 46): per particle the matrix C_a = L_a⁻ᵀ with
 /// L_a = Σ_b V_b (x_b − x_a) ⊗ ∇_a W_ab over the neighbours for which `include(b)` holds. The
 /// corrected gradient ∇̃_a W_ab = C_a ∇_a W_ab makes Σ_b V_b (φ_b − φ_a) ∇̃_a W_ab exact for linear φ,
@@ -107,12 +124,7 @@ pub fn gradient_correction<const D: usize>(
         .into_par_iter()
         .with_min_len(512)
         .map(|a| {
-            let mut l = SMatrix::<f64, D, D>::zeros();
-            pairs.for_each(a, |b, r_ab, r| {
-                if include(b) {
-                    l += (-r_ab) * pairs.kernel.grad(&r_ab, r).transpose() * volume[b];
-                }
-            });
+            let l = gradient_moment(pairs, a, |b| include(b).then(|| volume[b]));
             // Accept the inverse when no entry exceeds 2.5× the lattice value 1/fallback (a half
             // support, as at a flat free surface, needs about 2×); a larger one
             // means L is near singular and the inverse would amplify noise.

@@ -27,7 +27,6 @@
 
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use nalgebra::SMatrix;
 
 /// Fluid load on one grain for the scene step.
 #[derive(Debug, Clone, Copy)]
@@ -86,19 +85,21 @@ pub fn load_on<const D: usize>(
         rho_mean / wsum,
         u_mean / wsum,
     );
-    let mut l = SMatrix::<f64, D, D>::zeros();
+    let fluid_volume =
+        |f: usize| (parts.kind[f] == Kind::Fluid).then(|| parts.mass[f] / fluid.rho0[f]);
     let mut grad = Vector::<D>::zeros();
     pairs.for_each(g, |f, r_gf, r| {
-        if parts.kind[f] != Kind::Fluid || r == 0.0 {
-            return;
+        if let Some(vf) = fluid_volume(f) {
+            grad += kernel.grad(&r_gf, r) * (vf * (parts.p[f] - p_mean));
         }
-        let vf = parts.mass[f] / fluid.rho0[f];
-        // ∇_g W_gf with r_gf = x_g − x_f; x_f − x_g = −r_gf.
-        let dw = kernel.grad(&r_gf, r);
-        l -= (dw * r_gf.transpose()) * vf;
-        grad += dw * (vf * (parts.p[f] - p_mean));
     });
-    let grad = l.try_inverse().map(|li| li * grad).unwrap_or(grad);
+    // Corrected for the cut support around the grain (C = L⁻ᵀ); uncorrected where L is singular.
+    let l = crate::operators::gradient_moment(pairs, g, fluid_volume);
+    let grad = l
+        .transpose()
+        .try_inverse()
+        .map(|c| c * grad)
+        .unwrap_or(grad);
     let volume = std::f64::consts::PI * d * d * d / 6.0;
     let slip = (u - parts.v[g]).norm();
     let re = if mu > 0.0 { rho * slip * d / mu } else { 0.0 };
