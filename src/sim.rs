@@ -241,6 +241,11 @@ impl<const D: usize> Simulation<D> {
 
     /// The current state as an output frame.
     pub fn frame(&self) -> Frame {
+        Frame::from_particles(&self.particles, self.t, self.step, self.module_fields())
+    }
+
+    /// The per-particle fields the modules add to a frame (surface flags, temperature …).
+    fn module_fields(&self) -> Vec<(String, Vec<f64>)> {
         let mut extra = Vec::new();
         if let Some(fluid) = &self.fluid
             && fluid.surface.len() == self.particles.len()
@@ -268,7 +273,7 @@ impl<const D: usize> Simulation<D> {
                 extra.push(("molten_once".to_string(), molten));
             }
         }
-        Frame::from_particles(&self.particles, self.t, self.step, extra)
+        extra
     }
 
     /// The step the next iteration will take: the scene's fixed dt, or the tightest stability
@@ -499,11 +504,12 @@ impl<const D: usize> Simulation<D> {
         frames += 1;
         let mut next_output = interval;
         let mut last_frame_step = self.step;
-        // The last state that passed the checks, as the frame that would show it: positions and
-        // every module's fields (temperature, surface flags …) of one step, not the particles of
-        // step n − 1 beside the temperatures of the failed step n.
+        // The last state that passed the checks: the particles and every module's frame fields
+        // (temperature, surface flags …) of one step, not the particles of step n − 1 beside the
+        // temperatures of the failed step n.
         let mut last_good = self.particles.clone();
-        let mut last_good_frame = self.frame();
+        let mut last_good_fields = self.module_fields();
+        let (mut last_t, mut last_step) = (self.t, self.step);
         let status = loop {
             if stop.load(Ordering::Relaxed) {
                 break Status::Interrupted;
@@ -522,10 +528,15 @@ impl<const D: usize> Simulation<D> {
                     // Hand over the last state that passed the checks, unless it is already out.
                     // (The modules keep the failed step's fields; the particles, time and step go back.)
                     self.particles = last_good;
-                    self.t = last_good_frame.t;
-                    self.step = last_good_frame.step;
-                    if last_good_frame.step != last_frame_step {
-                        observer.frame(&last_good_frame)?;
+                    (self.t, self.step) = (last_t, last_step);
+                    if last_step != last_frame_step {
+                        let frame = Frame::from_particles(
+                            &self.particles,
+                            last_t,
+                            last_step,
+                            last_good_fields,
+                        );
+                        observer.frame(&frame)?;
                         frames += 1;
                     }
                     break Status::Failed(e.to_string());
@@ -540,7 +551,8 @@ impl<const D: usize> Simulation<D> {
                 }
             }
             last_good.clone_from(&self.particles);
-            last_good_frame = self.frame();
+            last_good_fields = self.module_fields();
+            (last_t, last_step) = (self.t, self.step);
         };
         if matches!(status, Status::Completed | Status::Interrupted) && last_frame_step != self.step
         {

@@ -26,7 +26,8 @@
 //! - ghosts for the air beyond the free surface in the Laplacian, reflected across the local surface
 //!   plane fitted through the surface particles ([`ppe`]): exact for the hydrostatic field;
 //! - a separate smoothed surface normal for the shifting's tangential rule ([`surface::normals`]);
-//! - walls push and never pull; the density-error term counts only compression next to the surface.
+//! - walls push and never pull; next to the surface the density-error term sees the summation density
+//!   completed by the same ghosts ([`ppe`]), so the surface rows keep their spacing.
 
 pub mod homogenise;
 pub mod ppe;

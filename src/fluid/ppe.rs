@@ -170,29 +170,15 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 let rho0 = inp.rho0[a];
                 let deficit = match planes[a] {
                     Some(_) => {
+                        // Σ m_c W over the ghosts of the neighbours and of the particle itself.
+                        let ghost_mass = |c: usize, d: Vector<D>| {
+                            ghost_distance(parts, inp.volume, planes[a], c, d, kernel.support())
+                                .map_or(0.0, |r| parts.mass[c] * kernel.w(r))
+                        };
                         let mut ghosts = 0.0;
-                        inp.pairs.for_each(a, |c, r_ac, _| {
-                            if let Some(r) = ghost_distance(
-                                parts,
-                                inp.volume,
-                                planes[a],
-                                c,
-                                -r_ac,
-                                kernel.support(),
-                            ) {
-                                ghosts += parts.mass[c] * kernel.w(r);
-                            }
-                        });
-                        if let Some(r) = ghost_distance(
-                            parts,
-                            inp.volume,
-                            planes[a],
-                            a,
-                            Vector::<D>::zeros(),
-                            kernel.support(),
-                        ) {
-                            ghosts += parts.mass[a] * kernel.w(r);
-                        }
+                        inp.pairs
+                            .for_each(a, |c, r_ac, _| ghosts += ghost_mass(c, -r_ac));
+                        ghosts += ghost_mass(a, Vector::<D>::zeros());
                         rho0 - parts.rho[a] - ghosts / inp.lattice_sum
                     }
                     None => {
