@@ -142,10 +142,11 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
     let neighbour_bytes = n * per * 4.0;
     let state_bytes = n * Particles::<D>::bytes_per_particle() as f64 * 2.0; // state + last good copy
     let speed = timestep::reference_speed(scene, &parts);
-    let limits = if scene.fluid.is_some() {
-        timestep::limits(scene, speed, speed)
-    } else {
-        Vec::new()
+    let limits = match &scene.fluid {
+        Some(spec) => {
+            timestep::limits(scene, speed, crate::fluid::scheme::sound_speed(spec, speed))
+        }
+        None => Vec::new(),
     };
     Ok(CheckReport {
         bodies,

@@ -179,10 +179,14 @@ impl<const D: usize> Simulation<D> {
         let domain = geometry::domain::<D>(&scene);
         let kernel = Kernel::<D>::new(scene.kernel, scene.h());
         let speed = timestep::reference_speed(&scene, &particles);
-        if let (Some(dt), Some(_)) = (scene.time.dt, &scene.fluid)
+        let fluid = scene
+            .fluid
+            .clone()
+            .map(|spec| Fluid::new(spec, &scene, &particles, &kernel, speed));
+        if let (Some(dt), Some(fluid)) = (scene.time.dt, &fluid)
             && !scene.time.allow_unstable
         {
-            for l in timestep::limits(&scene, speed, speed) {
+            for l in timestep::limits(&scene, speed, fluid.sound_speed()) {
                 if dt > l.dt {
                     return Err(SceneError::invalid(
                         "time.dt",
@@ -202,10 +206,6 @@ impl<const D: usize> Simulation<D> {
             .iter()
             .map(|f| BodyForce::new(f, &body_names))
             .collect();
-        let fluid = scene
-            .fluid
-            .clone()
-            .map(|spec| Fluid::new(spec, &scene, &particles, &kernel, speed));
         let dem = match &scene.dem {
             Some(spec) => {
                 let shared =
@@ -248,9 +248,10 @@ impl<const D: usize> Simulation<D> {
     fn module_fields(&self) -> Vec<(String, Vec<f64>)> {
         let mut extra = Vec::new();
         if let Some(fluid) = &self.fluid
-            && fluid.surface.len() == self.particles.len()
+            && fluid.core.surface.len() == self.particles.len()
         {
             let flags = fluid
+                .core
                 .surface
                 .iter()
                 .map(|&s| if s { 1.0 } else { 0.0 })
@@ -287,7 +288,8 @@ impl<const D: usize> Simulation<D> {
         } else {
             0.0
         };
-        let limits = timestep::limits(&self.scene, u_max, self.reference_speed);
+        let sound_speed = self.fluid.as_ref().and_then(|f| f.sound_speed());
+        let limits = timestep::limits(&self.scene, u_max, sound_speed);
         let dem_alone = self.fluid.is_none().then_some(self.dem.as_ref()).flatten();
         let dt = match (self.scene.time.dt, timestep::tightest(&limits)) {
             (Some(dt), _) => dt,
@@ -358,9 +360,9 @@ impl<const D: usize> Simulation<D> {
                     // Two-way coupling: the grains' drag reaction is a load on the fluid.
                     let mut reaction = vec![crate::particles::Vector::<D>::zeros(); x0.len()];
                     let fields = crate::dem::fluid::FluidFields {
-                        rho0: &fluid.rho0,
-                        mu: &fluid.mu,
-                        lattice_sum: fluid.lattice_sum,
+                        rho0: &fluid.core.rho0,
+                        mu: &fluid.core.mu,
+                        lattice_sum: fluid.core.lattice_sum,
                     };
                     let report = dem.step(
                         &mut self.particles,
@@ -378,6 +380,8 @@ impl<const D: usize> Simulation<D> {
         }
         if let Some(fluid) = &mut self.fluid {
             let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt)?;
+            // A struct of numbers and strings always serialises.
+            let report = serde_json::to_value(report).expect("a fluid report serialises");
             merge_report(&mut record, report);
         }
         if let Some(thermal) = &mut self.thermal {

@@ -39,15 +39,12 @@ pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f
 }
 
 /// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step);
-/// `reference_speed` sets the default sound speed of `wcsph`.
-pub fn limits(scene: &Scene, u_max: f64, reference_speed: f64) -> Vec<Limit> {
+/// `sound_speed` is that of a compressible pressure scheme (its acoustic limit).
+pub fn limits(scene: &Scene, u_max: f64, sound_speed: Option<f64>) -> Vec<Limit> {
     let h = scene.h();
     let cfl = scene.time.cfl.unwrap_or(DEFAULT_CFL);
     let mut out = Vec::new();
-    if let Some(spec) = &scene.fluid
-        && spec.scheme == crate::fluid::SchemeKind::Wcsph
-    {
-        let c0 = spec.sound_speed(reference_speed);
+    if let Some(c0) = sound_speed {
         // Acoustic Courant: dt ≤ C h / (c0 + u_max) (Monaghan 1992, eq. 4.12; methods.md §2.7).
         out.push(Limit {
             name: "acoustic",

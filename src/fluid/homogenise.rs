@@ -43,12 +43,19 @@
 //! at no less than its ideal-lattice value, so a particle with few neighbours is not given an
 //! unbounded stiffness.
 
-use super::FluidError;
-use super::{Fluid, PositionUpdate, StepEnd, in_fluid_problem, kick};
+use super::scheme::PressureScheme;
+use super::spec::FluidSpec;
+use super::{
+    FluidCore, FluidError, FluidReport, PositionUpdate, SchemeDetails, StepEnd, in_fluid_problem,
+    kick,
+};
+use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
+use crate::scene::SceneError;
 use rayon::prelude::*;
+use serde::Serialize;
 
 /// Pressure updates every step takes, converged or not: a stale warm-start pressure would keep
 /// pushing after the compression that raised it is gone (rarefaction is never "an error" to the
@@ -56,31 +63,107 @@ use rayon::prelude::*;
 /// take at least 3).
 const MIN_ITERATIONS: usize = 1;
 
-impl<const D: usize> Fluid<D> {
+/// The density-homogenising scheme: its stopping rule, relaxation and whether the warm-start
+/// pressure has been set up.
+pub struct Homogenise {
+    /// Stop when the mean and the largest density error are below these.
+    tolerance_mean: f64,
+    tolerance_max: f64,
+    /// Iteration cap.
+    max_iterations: usize,
+    /// Relaxation ω of the pressure update.
+    relaxation: f64,
+    /// Σ_b |∇_a W_ab|² on the ideal lattice (floor of the stiffness denominator).
+    lattice_gradient_square: f64,
+    /// The first step's hydrostatic warm start has been made.
+    initialised: bool,
+}
+
+/// What the homogenising loop reports beyond every scheme's [`FluidReport`].
+#[derive(Debug, Clone, Serialize)]
+pub struct HomogeniseReport {
+    /// Both tolerances were met before the iteration cap.
+    pub homogenise_converged: bool,
+    /// Mean and largest density error of the predicted state at the last iteration.
+    pub predicted_compression_mean: f64,
+    pub predicted_compression_max: f64,
+}
+
+impl Homogenise {
+    /// The scheme with the scene's options, for `kernel` on a lattice of spacing `dx`.
+    pub fn new<const D: usize>(spec: &FluidSpec, kernel: &Kernel<D>, dx: f64) -> Self {
+        Homogenise {
+            tolerance_mean: spec.density_tolerance,
+            tolerance_max: spec
+                .density_tolerance_max
+                .unwrap_or(10.0 * spec.density_tolerance),
+            max_iterations: spec.max_iterations.unwrap_or(100),
+            relaxation: spec.relaxation,
+            lattice_gradient_square: crate::operators::lattice_gradient_square_sum(kernel, dx),
+            initialised: false,
+        }
+    }
+
+    /// Checks the homogenising loop's options: `density_tolerance`, `density_tolerance_max`,
+    /// `relaxation`.
+    pub fn validate_options(spec: &FluidSpec) -> Result<(), SceneError> {
+        if !(spec.density_tolerance > 0.0 && spec.density_tolerance < 1.0) {
+            return Err(SceneError::invalid(
+                "fluid.density_tolerance",
+                spec.density_tolerance,
+                "must be in (0, 1)",
+            ));
+        }
+        if let Some(t) = spec.density_tolerance_max
+            && !(t >= spec.density_tolerance && t < 1.0)
+        {
+            return Err(SceneError::invalid(
+                "fluid.density_tolerance_max",
+                t,
+                "must be in [density_tolerance, 1)",
+            ));
+        }
+        if !(spec.relaxation > 0.0 && spec.relaxation <= 1.0) {
+            return Err(SceneError::invalid(
+                "fluid.relaxation",
+                spec.relaxation,
+                "must be in (0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl<const D: usize> PressureScheme<D> for Homogenise {
+    fn label(&self) -> String {
+        format!("homogenise:{}", self.tolerance_mean)
+    }
+
     /// One density-homogenising step of length `dt`.
-    pub(crate) fn step_homogenise(
+    fn step(
         &mut self,
+        core: &mut FluidCore<D>,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, FluidError> {
+    ) -> Result<FluidReport, FluidError> {
         let n = parts.len();
         let kernel = pairs.kernel;
         if !self.initialised {
-            self.add_hydrostatic_pressure(parts);
+            core.add_hydrostatic_pressure(parts);
             self.initialised = true;
         }
-        self.summation_density(parts, pairs);
-        let volume = self.rest_volumes(parts);
-        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
-        let u_star = self.predictor(parts, pairs, loads, dt);
-        let correction = self.correction(parts, pairs, &volume);
-        let stiffness = self.stiffness(parts, pairs, dt);
+        core.summation_density(parts, pairs);
+        let volume = core.rest_volumes(parts);
+        let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
+        let u_star = core.predictor(parts, pairs, loads, dt);
+        let correction = core.correction(parts, pairs, &volume);
+        let stiffness = self.stiffness(core, parts, pairs, dt);
 
         // p ≥ 0 is the free-surface condition; a box full of fluid (free_surface = false) may be
         // in tension anywhere.
-        let floor = if self.spec.free_surface {
+        let floor = if core.spec.free_surface {
             0.0
         } else {
             f64::NEG_INFINITY
@@ -94,17 +177,14 @@ impl<const D: usize> Fluid<D> {
                 }
             })
             .collect();
-        let (tol_mean, tol_max) = (
-            self.spec.density_tolerance,
-            self.spec.density_tolerance_max(),
-        );
-        let cap = self.spec.max_iterations();
-        let omega = self.spec.relaxation;
+        let (tol_mean, tol_max) = (self.tolerance_mean, self.tolerance_max);
+        let cap = self.max_iterations;
+        let omega = self.relaxation;
         let mut iterations = 0;
         let (mut accel, mut err_mean, mut err_max, mut converged);
         loop {
-            self.extrapolate_wall_pressure(parts, pairs, &mut p, true);
-            accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &self.rho0);
+            core.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+            accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &core.rho0);
             let predicted: Vec<Vector<D>> = (0..n)
                 .map(|a| {
                     if parts.kind[a] == Kind::Fluid {
@@ -120,7 +200,7 @@ impl<const D: usize> Fluid<D> {
                 .with_min_len(512)
                 .map(|a| {
                     if parts.kind[a] != Kind::Fluid {
-                        return self.rho0[a];
+                        return core.rho0[a];
                     }
                     let mut s = parts.mass[a] * kernel.w(0.0);
                     for &b in pairs.nl.of(a) {
@@ -141,8 +221,8 @@ impl<const D: usize> Fluid<D> {
                     if parts.kind[a] != Kind::Fluid {
                         return 0.0;
                     }
-                    let start = parts.rho[a] / self.rho0[a] - 1.0;
-                    let change = rho_star[a] / self.lattice_sum / self.rho0[a] - start - 1.0;
+                    let start = parts.rho[a] / core.rho0[a] - 1.0;
+                    let change = rho_star[a] / core.lattice_sum / core.rho0[a] - start - 1.0;
                     let carried = if near_surface[a] {
                         start.max(0.0)
                     } else {
@@ -175,18 +255,19 @@ impl<const D: usize> Fluid<D> {
             // p ← max(0, p + ω K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
             for a in 0..n {
                 if parts.kind[a] == Kind::Fluid {
-                    p[a] = (p[a] + omega * stiffness[a] * self.rho0[a] * error[a]).max(floor);
+                    p[a] = (p[a] + omega * stiffness[a] * core.rho0[a] * error[a]).max(floor);
                 }
             }
             iterations += 1;
         }
         parts.p.copy_from_slice(&p);
         let velocity = kick(parts, &u_star, &accel, dt);
-        let mut report = self.finish(
+        let mut report = core.finish(
             parts,
             pairs,
             dt,
             StepEnd {
+                scheme: PressureScheme::<D>::label(self),
                 volume: &volume,
                 velocity,
                 surface,
@@ -197,19 +278,24 @@ impl<const D: usize> Fluid<D> {
                 iterations,
             },
         )?;
-        crate::output::merge_report(
-            &mut report,
-            serde_json::json!({
-                "homogenise_converged": converged,
-                "predicted_compression_mean": err_mean,
-                "predicted_compression_max": err_max,
-            }),
-        );
+        report.details = Some(SchemeDetails::Homogenise(HomogeniseReport {
+            homogenise_converged: converged,
+            predicted_compression_mean: err_mean,
+            predicted_compression_max: err_max,
+        }));
         Ok(report)
     }
+}
 
+impl Homogenise {
     /// K_a = S f ρ0² / (Δt² m_a² (|Σ_b ∇W_ab|² + Σ_b∈fluid |∇W_ab|²)) per fluid particle (module doc).
-    fn stiffness(&self, parts: &Particles<D>, pairs: &Pairs<D>, dt: f64) -> Vec<f64> {
+    fn stiffness<const D: usize>(
+        &self,
+        core: &FluidCore<D>,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        dt: f64,
+    ) -> Vec<f64> {
         let floor = self.lattice_gradient_square;
         (0..parts.len())
             .into_par_iter()
@@ -231,7 +317,7 @@ impl<const D: usize> Fluid<D> {
                 });
                 let den = (sum.norm_squared() + sum_sq).max(floor);
                 let m = parts.mass[a];
-                self.lattice_sum * self.gradient_factor * self.rho0[a] * self.rho0[a]
+                core.lattice_sum * core.gradient_factor * core.rho0[a] * core.rho0[a]
                     / (dt * dt * m * m * den)
             })
             .collect()

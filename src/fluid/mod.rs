@@ -32,13 +32,23 @@
 pub mod homogenise;
 pub mod ppe;
 pub mod projection;
+pub mod scheme;
 pub mod shifting;
+pub mod spec;
 pub mod surface;
+mod walls;
 pub mod wcsph;
 
-pub use crate::linalg::SolverKind;
-use crate::scene::SceneError;
-use serde::{Deserialize, Serialize};
+pub use scheme::PressureScheme;
+pub use spec::{FluidSpec, GradientKind, SchemeKind, ShiftingVelocity, SolverKind, SourceKind};
+
+use crate::kernel::Kernel;
+use crate::models::Loads;
+use crate::operators::{self, Pairs};
+use crate::particles::{Kind, Particles, Vector};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use serde::Serialize;
 
 /// Why a fluid step failed.
 #[derive(Debug, thiserror::Error)]
@@ -68,303 +78,39 @@ pub enum FluidError {
     },
 }
 
-/// Pressure scheme.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum SchemeKind {
-    /// ISPH projection with a sparse pressure Poisson equation.
-    #[default]
-    Ppe,
-    /// Explicit density-homogenising pressure iteration (matrix-free).
-    Homogenise,
-    /// Weakly compressible SPH (Tait equation of state, δ-SPH).
-    Wcsph,
+/// What one fluid step reports; the step's diagnostics record is written from it.
+#[derive(Debug, Clone, Serialize)]
+pub struct FluidReport {
+    /// The scheme's label ([`PressureScheme::label`]).
+    pub scheme: String,
+    /// Pressure iterations (PCG or the homogenising loop; 0 for explicit schemes).
+    pub iterations: usize,
+    /// Particles flagged as free surface.
+    pub free_surface_particles: usize,
+    /// max |ρ/ρ0 − 1| over fluid particles away from the free surface.
+    pub density_error_max: f64,
+    /// Mean |ρ/ρ0 − 1| over the same particles.
+    pub density_error_mean: f64,
+    /// max |∇·u| of the new velocity [1/s] over the same particles.
+    pub divergence_max: f64,
+    /// Mean |∇·u| [1/s].
+    pub divergence_mean: f64,
+    /// Kinetic energy of the fluid [J (per metre in 2-D)].
+    pub kinetic_energy: f64,
+    /// What only this scheme reports.
+    #[serde(flatten)]
+    pub details: Option<SchemeDetails>,
 }
 
-impl SchemeKind {
-    /// Name as written in scene files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            SchemeKind::Ppe => "ppe",
-            SchemeKind::Homogenise => "homogenise",
-            SchemeKind::Wcsph => "wcsph",
-        }
-    }
+/// The part of a [`FluidReport`] that belongs to one scheme.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum SchemeDetails {
+    /// The projection's linear system and phase times.
+    Projection(projection::ProjectionReport),
+    /// The homogenising loop's convergence.
+    Homogenise(homogenise::HomogeniseReport),
 }
-
-/// Source term of the pressure Poisson equation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum SourceKind {
-    /// ∇²p = (ρ0/Δt) ∇·u* (Cummins & Rudman 1999): α = 0.
-    DivergenceFree,
-    /// (ρ0 − ρ*)/Δt² with ρ* = ρ − Δt ρ0 ∇·u* (Shao & Lo 2003, linearised): α = 1.
-    DensityInvariant,
-    /// (ρ0/Δt) ∇·u* + α (ρ0 − ρ)/Δt² (Asai et al. 2012), α from `alpha`.
-    #[default]
-    Mixed,
-}
-
-/// Discrete pressure gradient of the corrector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum GradientKind {
-    /// Kernel-corrected difference form (Bonet & Lok 1999), exact for linear fields: still water
-    /// stays still, at walls and at the free surface.
-    #[default]
-    Corrected,
-    /// Symmetric, momentum-conserving form (Monaghan 1992), repulsive under positive pressure; on a
-    /// square lattice under hydrostatic compression its zeroth-order term drives a slow pairing mode.
-    Symmetric,
-}
-
-/// Velocity scale of the particle shift.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ShiftingVelocity {
-    /// The particle's own speed |u_a| (Lind et al. 2012).
-    #[default]
-    Particle,
-    /// The largest fluid speed (Xu et al. 2009).
-    Max,
-}
-
-fn default_tolerance() -> f64 {
-    1e-8
-}
-fn default_density_tolerance() -> f64 {
-    1e-4
-}
-fn default_relaxation() -> f64 {
-    0.5
-}
-fn default_density_diffusion() -> f64 {
-    0.1
-}
-fn default_alpha() -> f64 {
-    0.02
-}
-fn default_true() -> bool {
-    true
-}
-fn default_shifting_coefficient() -> f64 {
-    2.0
-}
-
-/// The `[fluid]` table.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FluidSpec {
-    /// Pressure scheme.
-    #[serde(default)]
-    pub scheme: SchemeKind,
-    /// PPE solver.
-    #[serde(default)]
-    pub solver: SolverKind,
-    /// Relative residual tolerance of the iterative PPE solvers.
-    #[serde(default = "default_tolerance")]
-    pub tolerance: f64,
-    /// Iteration cap of the pressure solve: PCG (default 10000) or the homogenising loop (default 100).
-    #[serde(default)]
-    pub max_iterations: Option<usize>,
-    /// `homogenise`: the loop stops when the mean density error of the predicted state is below this
-    /// (default 1e-4: at the 1e-3 of graphics codes still water stirs at 0.3 √(gH) within 0.5 s,
-    /// because each step may leave that much compression, i.e. a velocity error of 1e-3 Δx/Δt).
-    #[serde(default = "default_density_tolerance")]
-    pub density_tolerance: f64,
-    /// `homogenise`: … and the largest is below this (default 10 × `density_tolerance`).
-    #[serde(default)]
-    pub density_tolerance_max: Option<f64>,
-    /// `homogenise`: relaxation ω of the pressure update, in (0, 1].
-    #[serde(default = "default_relaxation")]
-    pub relaxation: f64,
-    /// `wcsph`: speed of sound c0 [m/s] (default 10 × the scene's reference speed, Mach 0.1).
-    #[serde(default)]
-    pub sound_speed: Option<f64>,
-    /// `wcsph`: δ of the δ-SPH density diffusion (Molteni & Colagrossi 2009), in [0, 1].
-    #[serde(default = "default_density_diffusion")]
-    pub density_diffusion: f64,
-    /// PPE source term.
-    #[serde(default)]
-    pub source: SourceKind,
-    /// Weight α of the density-error term for `source = "mixed"`, in [0, 1].
-    #[serde(default = "default_alpha")]
-    pub alpha: f64,
-    /// Detect a free surface (p = 0 there). Off for flows that fill a closed or periodic box, where
-    /// a strongly stretched lattice (the stagnation points of a vortex) can pass for a surface.
-    #[serde(default = "default_true")]
-    pub free_surface: bool,
-    /// Free surface where ∇·r falls below this fraction of its interior value (default 0.75 in 2-D,
-    /// 0.8 in 3-D: Lee et al. 2008's 1.5 and 2.4).
-    #[serde(default)]
-    pub free_surface_threshold: Option<f64>,
-    /// Pressure gradient of the corrector.
-    #[serde(default)]
-    pub pressure_gradient: GradientKind,
-    /// Artificial viscosity coefficient α (Monaghan 1992), in [0, 1]; 0 turns it off. The velocity
-    /// scale is the reference speed (`ppe`, `homogenise`; default 0) or the sound speed (`wcsph`;
-    /// default 0.02).
-    #[serde(default)]
-    pub artificial_viscosity: Option<f64>,
-    /// Fickian particle shifting (Lind et al. 2012).
-    #[serde(default = "default_true")]
-    pub shifting: bool,
-    /// Shifting coefficient A in δr = −A h |u| Δt ∇C, in [0, 10].
-    #[serde(default = "default_shifting_coefficient")]
-    pub shifting_coefficient: f64,
-    /// Velocity in the shift's scale A h u Δt: `particle` (|u_a|, Lind et al. 2012) or `max` (the
-    /// largest fluid speed, as Xu et al. 2009): a stagnation point of a vortex flow has |u_a| → 0
-    /// but stretches the lattice fastest.
-    #[serde(default)]
-    pub shifting_velocity: ShiftingVelocity,
-    /// Stop the run when a fluid speed exceeds this [m/s] (default 20 × the reference speed).
-    #[serde(default)]
-    pub velocity_bound: Option<f64>,
-}
-
-impl FluidSpec {
-    /// The weight α of the density term (0, 1 or `alpha`).
-    pub fn alpha(&self) -> f64 {
-        match self.source {
-            SourceKind::DivergenceFree => 0.0,
-            SourceKind::DensityInvariant => 1.0,
-            SourceKind::Mixed => self.alpha,
-        }
-    }
-
-    /// Iteration cap of the pressure solve.
-    pub fn max_iterations(&self) -> usize {
-        self.max_iterations.unwrap_or(match self.scheme {
-            SchemeKind::Homogenise => 100,
-            _ => 10_000,
-        })
-    }
-
-    /// Artificial viscosity coefficient.
-    pub fn artificial_viscosity(&self) -> f64 {
-        self.artificial_viscosity.unwrap_or(match self.scheme {
-            SchemeKind::Wcsph => 0.02,
-            _ => 0.0,
-        })
-    }
-
-    /// Largest compression the homogenising loop accepts.
-    pub fn density_tolerance_max(&self) -> f64 {
-        self.density_tolerance_max
-            .unwrap_or(10.0 * self.density_tolerance)
-    }
-
-    /// Speed of sound of `wcsph` for a scene whose reference speed is `reference_speed`.
-    pub fn sound_speed(&self, reference_speed: f64) -> f64 {
-        self.sound_speed.unwrap_or(10.0 * reference_speed.max(1e-3))
-    }
-
-    /// Checks every value of the table.
-    pub fn validate(&self) -> Result<(), SceneError> {
-        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(SceneError::invalid(
-                "fluid.tolerance",
-                self.tolerance,
-                "must be in (0, 1)",
-            ));
-        }
-        if self.max_iterations == Some(0) {
-            return Err(SceneError::invalid(
-                "fluid.max_iterations",
-                0,
-                "must be ≥ 1",
-            ));
-        }
-        if !(self.density_tolerance > 0.0 && self.density_tolerance < 1.0) {
-            return Err(SceneError::invalid(
-                "fluid.density_tolerance",
-                self.density_tolerance,
-                "must be in (0, 1)",
-            ));
-        }
-        if let Some(t) = self.density_tolerance_max
-            && !(t >= self.density_tolerance && t < 1.0)
-        {
-            return Err(SceneError::invalid(
-                "fluid.density_tolerance_max",
-                t,
-                "must be in [density_tolerance, 1)",
-            ));
-        }
-        if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
-            return Err(SceneError::invalid(
-                "fluid.relaxation",
-                self.relaxation,
-                "must be in (0, 1]",
-            ));
-        }
-        if let Some(c) = self.sound_speed
-            && !(c > 0.0 && c.is_finite())
-        {
-            return Err(SceneError::invalid(
-                "fluid.sound_speed",
-                c,
-                "must be > 0 and finite",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.density_diffusion) {
-            return Err(SceneError::invalid(
-                "fluid.density_diffusion",
-                self.density_diffusion,
-                "must be in [0, 1]",
-            ));
-        }
-        if let Some(a) = self.artificial_viscosity
-            && !(0.0..=1.0).contains(&a)
-        {
-            return Err(SceneError::invalid(
-                "fluid.artificial_viscosity",
-                a,
-                "must be in [0, 1]",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.alpha) {
-            return Err(SceneError::invalid(
-                "fluid.alpha",
-                self.alpha,
-                "must be in [0, 1]",
-            ));
-        }
-        if let Some(t) = self.free_surface_threshold
-            && !(t > 0.0 && t < 1.0)
-        {
-            return Err(SceneError::invalid(
-                "fluid.free_surface_threshold",
-                t,
-                "must be in (0, 1)",
-            ));
-        }
-        if !(0.0..=10.0).contains(&self.shifting_coefficient) {
-            return Err(SceneError::invalid(
-                "fluid.shifting_coefficient",
-                self.shifting_coefficient,
-                "must be in [0, 10]",
-            ));
-        }
-        if let Some(v) = self.velocity_bound
-            && !(v > 0.0 && v.is_finite())
-        {
-            return Err(SceneError::invalid(
-                "fluid.velocity_bound",
-                v,
-                "must be > 0 and finite",
-            ));
-        }
-        Ok(())
-    }
-}
-
-use crate::kernel::Kernel;
-use crate::models::Loads;
-use crate::operators::{self, Pairs};
-use crate::particles::{Kind, Particles, Vector};
-use crate::scene::Scene;
-use rayon::prelude::*;
 
 /// Kernel-gradient correction matrix of one particle.
 pub(crate) type Correction<const D: usize> = nalgebra::SMatrix<f64, D, D>;
@@ -379,8 +125,10 @@ pub(crate) enum PositionUpdate {
     Forward,
 }
 
-/// What a scheme hands to [`Fluid::finish`].
+/// What a scheme hands to [`FluidCore::finish`].
 pub(crate) struct StepEnd<'a, const D: usize> {
+    /// The scheme's label, for the report.
+    pub scheme: String,
     /// V = m/ρ0.
     pub volume: &'a [f64],
     /// New velocity before wall contact.
@@ -398,38 +146,12 @@ pub(crate) struct StepEnd<'a, const D: usize> {
     pub iterations: usize,
 }
 
-/// The fluid module of a simulation: state kept between steps and the step itself.
+/// The fluid module of a simulation: the state and operators every scheme shares, and the scheme.
 pub struct Fluid<const D: usize> {
-    /// Settings from the scene.
-    pub spec: FluidSpec,
-    gravity: Vector<D>,
-    solver: Box<dyn isph_solvers::LinearSolver>,
-    /// Σ_b V_b W_ab on the ideal lattice (summation densities are divided by it).
-    pub(crate) lattice_sum: f64,
-    /// ∇·r of an interior particle on the ideal lattice (D × the gradient moment).
-    lattice_div_r: f64,
-    /// Σ_b |∇_a W_ab|² on the ideal lattice (stiffness of the homogenising loop).
-    lattice_gradient_square: f64,
-    /// Lattice factors of the gradient/divergence (∇·r / D) and of the Brookshaw Laplacian: the
-    /// operators are divided by them so that on the initial lattice they are exact for linear and
-    /// quadratic fields, and the PPE Laplacian matches the divergence of the gradient.
-    gradient_factor: f64,
-    laplacian_factor: f64,
-    threshold: f64,
-    /// ρ0 and μ per particle (from its material).
-    pub(crate) rho0: Vec<f64>,
-    pub(crate) mu: Vec<f64>,
-    /// Velocity above which the run stops [m/s].
-    pub velocity_bound: f64,
-    /// Velocity scale of the artificial viscosity [m/s]: the reference speed, or c0 for `wcsph`.
-    velocity_scale: f64,
-    /// Speed of sound of `wcsph` [m/s] (0 for the incompressible schemes).
-    pub sound_speed: f64,
-    /// `wcsph`, `homogenise`: the initial state has been set up (hydrostatic pressure).
-    initialised: bool,
-    dx: f64,
-    /// Free-surface flags of the last step.
-    pub surface: Vec<bool>,
+    /// Shared state and operators.
+    pub core: FluidCore<D>,
+    /// The pressure scheme ([`scheme::build`]).
+    scheme: Box<dyn PressureScheme<D>>,
 }
 
 impl<const D: usize> Fluid<D> {
@@ -441,64 +163,19 @@ impl<const D: usize> Fluid<D> {
         kernel: &Kernel<D>,
         reference_speed: f64,
     ) -> Self {
-        let g = scene.gravity();
-        let gravity = Vector::<D>::from_fn(|k, _| g[k]);
-        let rho0: Vec<f64> = parts
-            .material
-            .iter()
-            .map(|&m| scene.materials[m as usize].density)
-            .collect();
-        let mu: Vec<f64> = parts
-            .material
-            .iter()
-            .map(|&m| scene.materials[m as usize].viscosity)
-            .collect();
-        let solver = spec.solver.build(spec.tolerance, spec.max_iterations());
-        let threshold = spec
-            .free_surface_threshold
-            .unwrap_or(if D == 2 { 0.75 } else { 0.8 });
-        let velocity_bound = spec
-            .velocity_bound
-            .unwrap_or(20.0 * reference_speed.max(1e-3));
-        let sound_speed = if spec.scheme == SchemeKind::Wcsph {
-            spec.sound_speed(reference_speed)
-        } else {
-            0.0
-        };
-        let lattice_div_r = operators::lattice_position_divergence(kernel, scene.dx);
-        Fluid {
-            lattice_sum: operators::lattice_kernel_sum(kernel, scene.dx),
-            lattice_div_r,
-            lattice_gradient_square: operators::lattice_gradient_square_sum(kernel, scene.dx),
-            gradient_factor: lattice_div_r / D as f64,
-            laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
-            threshold,
-            gravity,
-            solver,
-            rho0,
-            mu,
-            velocity_bound,
-            velocity_scale: if sound_speed > 0.0 {
-                sound_speed
-            } else {
-                reference_speed
-            },
-            sound_speed,
-            initialised: false,
-            dx: scene.dx,
-            surface: vec![false; parts.len()],
-            spec,
-        }
+        let scheme = scheme::build::<D>(&spec, kernel, scene.dx, reference_speed);
+        let core = FluidCore::new(spec, scheme.as_ref(), scene, parts, kernel, reference_speed);
+        Fluid { core, scheme }
     }
 
-    /// Name of the scheme and its main setting, e.g. `ppe:cholesky`, `homogenise:0.001`,
-    /// `wcsph:c0=28.3`.
+    /// The scheme's label ([`PressureScheme::label`]).
     pub fn label(&self) -> String {
-        match self.spec.scheme {
-            SchemeKind::Ppe => format!("ppe:{}", self.solver.name()),
-            SchemeKind::Homogenise => format!("homogenise:{}", self.spec.density_tolerance),
-            SchemeKind::Wcsph => format!("wcsph:c0={:.4}", self.sound_speed),
-        }
+        self.scheme.label()
+    }
+
+    /// Speed of sound of a compressible scheme [m/s] (`None` for the incompressible ones).
+    pub fn sound_speed(&self) -> Option<f64> {
+        self.scheme.sound_speed()
     }
 
     /// Largest fluid speed [m/s].
@@ -516,11 +193,89 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, FluidError> {
-        match self.spec.scheme {
-            SchemeKind::Ppe => self.step_projection(parts, pairs, loads, dt),
-            SchemeKind::Homogenise => self.step_homogenise(parts, pairs, loads, dt),
-            SchemeKind::Wcsph => self.step_wcsph(parts, pairs, loads, dt),
+    ) -> Result<FluidReport, FluidError> {
+        self.scheme.step(&mut self.core, parts, pairs, loads, dt)
+    }
+}
+
+/// State kept between steps and the operators every scheme shares.
+pub struct FluidCore<const D: usize> {
+    /// Settings from the scene.
+    pub spec: FluidSpec,
+    gravity: Vector<D>,
+    /// Σ_b V_b W_ab on the ideal lattice (summation densities are divided by it).
+    pub(crate) lattice_sum: f64,
+    /// ∇·r of an interior particle on the ideal lattice (D × the gradient moment).
+    lattice_div_r: f64,
+    /// Lattice factors of the gradient/divergence (∇·r / D) and of the Brookshaw Laplacian: the
+    /// operators are divided by them so that on the initial lattice they are exact for linear and
+    /// quadratic fields, and the PPE Laplacian matches the divergence of the gradient.
+    gradient_factor: f64,
+    laplacian_factor: f64,
+    threshold: f64,
+    /// ρ0 and μ per particle (from its material).
+    pub(crate) rho0: Vec<f64>,
+    pub(crate) mu: Vec<f64>,
+    /// Velocity above which the run stops [m/s].
+    pub velocity_bound: f64,
+    /// Artificial viscosity coefficient and its velocity scale [m/s]: the reference speed, or c0
+    /// for a compressible scheme.
+    artificial_viscosity: f64,
+    velocity_scale: f64,
+    /// The density is the summation density ([`PressureScheme::summation_density`]).
+    density_is_summation: bool,
+    dx: f64,
+    /// Free-surface flags of the last step.
+    pub surface: Vec<bool>,
+}
+
+impl<const D: usize> FluidCore<D> {
+    /// The shared state for `scheme` on a scene whose `[fluid]` table is `spec`.
+    fn new(
+        spec: FluidSpec,
+        scheme: &dyn PressureScheme<D>,
+        scene: &Scene,
+        parts: &Particles<D>,
+        kernel: &Kernel<D>,
+        reference_speed: f64,
+    ) -> Self {
+        let g = scene.gravity();
+        let gravity = Vector::<D>::from_fn(|k, _| g[k]);
+        let rho0: Vec<f64> = parts
+            .material
+            .iter()
+            .map(|&m| scene.materials[m as usize].density)
+            .collect();
+        let mu: Vec<f64> = parts
+            .material
+            .iter()
+            .map(|&m| scene.materials[m as usize].viscosity)
+            .collect();
+        let threshold = spec
+            .free_surface_threshold
+            .unwrap_or(if D == 2 { 0.75 } else { 0.8 });
+        let velocity_bound = spec
+            .velocity_bound
+            .unwrap_or(20.0 * reference_speed.max(1e-3));
+        let lattice_div_r = operators::lattice_position_divergence(kernel, scene.dx);
+        FluidCore {
+            lattice_sum: operators::lattice_kernel_sum(kernel, scene.dx),
+            lattice_div_r,
+            gradient_factor: lattice_div_r / D as f64,
+            laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
+            threshold,
+            gravity,
+            rho0,
+            mu,
+            velocity_bound,
+            artificial_viscosity: spec
+                .artificial_viscosity
+                .unwrap_or(scheme.default_artificial_viscosity()),
+            velocity_scale: scheme.sound_speed().unwrap_or(reference_speed),
+            density_is_summation: scheme.summation_density(),
+            dx: scene.dx,
+            surface: vec![false; parts.len()],
+            spec,
         }
     }
 
@@ -561,7 +316,7 @@ impl<const D: usize> Fluid<D> {
         } else {
             vec![false; parts.len()]
         };
-        if self.spec.scheme != SchemeKind::Wcsph {
+        if self.density_is_summation {
             // A particle whose summation density exceeds 1.5 ρ0 is compressed, not at a free
             // surface, whatever ∇·r says: particles that have fallen onto one another (a thin melt
             // film landing on a floor) have a small ∇·r too, and at p = 0 nothing would part them.
@@ -596,33 +351,6 @@ impl<const D: usize> Fluid<D> {
         )
     }
 
-    /// Velocities the wall particles take in the viscous term: u_w = 2 u_wall − ũ_w with ũ_w the
-    /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them and walls at rest (Adami,
-    /// Hu & Adams 2012, eq. 23), so that the velocity vanishes on the wall surface, half a spacing
-    /// in front of the first wall layer. With u_w = 0 the no-slip plane sat on that layer, the
-    /// channel was a spacing wider than its walls, and Poiseuille flow started up 7 % too fast.
-    fn wall_velocity(&self, parts: &Particles<D>, pairs: &Pairs<D>) -> Vec<Vector<D>> {
-        let kernel = pairs.kernel;
-        (0..parts.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if !parts.kind[a].is_boundary() {
-                    return Vector::<D>::zeros();
-                }
-                let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
-                pairs.for_each(a, |b, _, r| {
-                    if parts.kind[b] == Kind::Fluid {
-                        let w = kernel.w(r);
-                        sum += parts.v[b] * w;
-                        den += w;
-                    }
-                });
-                if den > 0.0 { -sum / den } else { sum }
-            })
-            .collect()
-    }
-
     /// Predictor: u* = u + Δt (ν∇²u + Π + g), Morris et al. (1997) eq. 8, with Monaghan's (1992)
     /// artificial viscosity Π when enabled; walls are at rest (no-slip, [`Fluid::wall_velocity`])
     /// for viscosity. Boundary entries hold Δt g: in the projection's ∇·u* the walls move with the
@@ -636,7 +364,7 @@ impl<const D: usize> Fluid<D> {
         dt: f64,
     ) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
-        let av = self.spec.artificial_viscosity();
+        let av = self.artificial_viscosity;
         let wall_u = self.wall_velocity(parts, pairs);
         (0..parts.len())
             .into_par_iter()
@@ -715,41 +443,6 @@ impl<const D: usize> Fluid<D> {
         }
     }
 
-    /// Wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, eq. 27, walls at rest):
-    /// p_w = (Σ_f p_f W_wf + ρ0 g·Σ_f r_wf W_wf) / Σ_f W_wf; walls with no fluid neighbour get 0.
-    /// With `clamp`, no less than 0 (for the symmetric gradient, where the negative hydrostatic
-    /// extension above the waterline would pull); without, the hydrostatic extension, which the
-    /// corrected gradient needs to stay exact at the waterline. Writes the boundary entries of `p`.
-    fn extrapolate_wall_pressure(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        p: &mut [f64],
-        clamp: bool,
-    ) {
-        let kernel = pairs.kernel;
-        let wall: Vec<(usize, f64)> = (0..parts.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .filter(|&a| parts.kind[a].is_boundary())
-            .map(|a| {
-                let (mut num, mut den) = (0.0, 0.0);
-                pairs.for_each(a, |b, r_ab, r| {
-                    if parts.kind[b] == Kind::Fluid {
-                        let w = kernel.w(r);
-                        num += (p[b] + self.rho0[b] * self.gravity.dot(&r_ab)) * w;
-                        den += w;
-                    }
-                });
-                let pw = if den > 0.0 { num / den } else { 0.0 };
-                (a, if clamp { pw.max(0.0) } else { pw })
-            })
-            .collect();
-        for (a, pw) in wall {
-            p[a] = pw;
-        }
-    }
-
     /// −(1/ρ0) ∇p in the kernel-corrected difference form −(1/ρ0) C_a Σ_b V_b (p_b − p_a) ∇_a W_ab
     /// (Bonet & Lok 1999): exact for linear p, so still water stays still at walls and at the free
     /// surface; Lind et al. (2012) pair it with shifting, which keeps particles from clumping. Walls
@@ -817,34 +510,6 @@ impl<const D: usize> Fluid<D> {
             .collect()
     }
 
-    /// Wall contact: a fluid particle closer than 0.75 Δx to wall particles (at rest the nearest is Δx
-    /// away) loses the part of its velocity that moves it further in, along n̂ = the mean direction
-    /// away from those wall particles. This is the no-penetration condition applied kinematically;
-    /// it matters for the free-surface particles of a thin front, which carry no pressure to hold
-    /// them off a wall, and it adds no energy (unlike a repulsive force).
-    fn wall_contact(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        a: usize,
-        v: Vector<D>,
-    ) -> Vector<D> {
-        let r0 = 0.75 * self.dx;
-        let mut n = Vector::<D>::zeros();
-        pairs.for_each(a, |b, r_ab, r| {
-            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
-                n += r_ab / r * (r0 - r);
-            }
-        });
-        let len = n.norm();
-        if len == 0.0 {
-            return v;
-        }
-        let n = n / len;
-        let vn = v.dot(&n);
-        if vn < 0.0 { v - n * vn } else { v }
-    }
-
     /// The end of every scheme's step: wall contact, positions, shifting, the velocity bound and the
     /// diagnostics all schemes report: density error max(|ρ/ρ0 − 1|) and mean over fluid particles
     /// away from the free surface (ρ of the start of the step), ∇·u of the new velocity (corrected
@@ -855,7 +520,7 @@ impl<const D: usize> Fluid<D> {
         pairs: &Pairs<D>,
         dt: f64,
         end: StepEnd<D>,
-    ) -> Result<serde_json::Value, FluidError> {
+    ) -> Result<FluidReport, FluidError> {
         let n = parts.len();
         let v_new: Vec<Vector<D>> = (0..n)
             .into_par_iter()
@@ -872,7 +537,7 @@ impl<const D: usize> Fluid<D> {
         let shift = if self.spec.shifting {
             let speed_floor = match self.spec.shifting_velocity {
                 ShiftingVelocity::Particle => 0.0,
-                ShiftingVelocity::Max => Self::max_speed(parts),
+                ShiftingVelocity::Max => Fluid::max_speed(parts),
             };
             shifting::displacements(
                 parts,
@@ -923,16 +588,17 @@ impl<const D: usize> Fluid<D> {
                 });
             }
         }
-        Ok(serde_json::json!({
-            "scheme": self.label(),
-            "iterations": end.iterations,
-            "free_surface_particles": surface_count,
-            "density_error_max": max_rho,
-            "density_error_mean": mean(sum_rho),
-            "divergence_max": max_div,
-            "divergence_mean": mean(sum_div),
-            "kinetic_energy": parts.kinetic_energy(Kind::Fluid),
-        }))
+        Ok(FluidReport {
+            scheme: end.scheme,
+            iterations: end.iterations,
+            free_surface_particles: surface_count,
+            density_error_max: max_rho,
+            density_error_mean: mean(sum_rho),
+            divergence_max: max_div,
+            divergence_mean: mean(sum_div),
+            kinetic_energy: parts.kinetic_energy(Kind::Fluid),
+            details: None,
+        })
     }
 }
 

@@ -2,33 +2,110 @@
 //! the pressure Poisson equation of [`super::ppe`] solved by the scene's linear solver, corrector
 //! u = u* − Δt ∇p/ρ0, positions x += Δt (uⁿ + uⁿ⁺¹)/2, shifting.
 
-use super::FluidError;
-use super::{Fluid, GradientKind, PositionUpdate, StepEnd, divergence, kick, ppe};
+use super::scheme::PressureScheme;
+use super::spec::{FluidSpec, GradientKind, SourceKind};
+use super::{
+    FluidCore, FluidError, FluidReport, PositionUpdate, SchemeDetails, StepEnd, divergence, kick,
+    ppe,
+};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::Particles;
+use crate::scene::SceneError;
+use serde::Serialize;
 use std::time::Instant;
 
-impl<const D: usize> Fluid<D> {
+/// The projection scheme: its linear solver (which keeps a factorisation's symbolic analysis
+/// between steps) and options.
+pub struct Projection {
+    solver: Box<dyn isph_solvers::LinearSolver>,
+    /// Weight α of the density-error term of the PPE source.
+    alpha: f64,
+    gradient: GradientKind,
+}
+
+/// What the projection reports beyond every scheme's [`FluidReport`].
+#[derive(Debug, Clone, Serialize)]
+pub struct ProjectionReport {
+    /// Unknowns, non-zeros of the matrix and of its factor (0 for iterative solvers).
+    pub unknowns: usize,
+    pub nnz: usize,
+    pub factor_nnz: usize,
+    /// Rows pinned to p = 0 (free-surface particles and isolated ones).
+    pub pinned: usize,
+    /// Relative residual of the solve.
+    pub residual: f64,
+    /// The factorisation reused the symbolic analysis of the previous step.
+    pub reused_symbolic: bool,
+    /// Phase times [s]: assembly, solve (of which set-up and factorisation), everything else.
+    pub wall_assembly_s: f64,
+    pub wall_solve_s: f64,
+    pub wall_solve_setup_s: f64,
+    pub wall_solve_factor_s: f64,
+    pub wall_rest_s: f64,
+}
+
+impl Projection {
+    /// The scheme with the scene's solver and options.
+    pub fn new(spec: &FluidSpec) -> Self {
+        Projection {
+            solver: spec
+                .solver
+                .build(spec.tolerance, spec.max_iterations.unwrap_or(10_000)),
+            alpha: match spec.source {
+                SourceKind::DivergenceFree => 0.0,
+                SourceKind::DensityInvariant => 1.0,
+                SourceKind::Mixed => spec.alpha,
+            },
+            gradient: spec.pressure_gradient,
+        }
+    }
+
+    /// Checks the projection's options: `tolerance`, `alpha`.
+    pub fn validate_options(spec: &FluidSpec) -> Result<(), SceneError> {
+        if !(spec.tolerance > 0.0 && spec.tolerance < 1.0) {
+            return Err(SceneError::invalid(
+                "fluid.tolerance",
+                spec.tolerance,
+                "must be in (0, 1)",
+            ));
+        }
+        if !(0.0..=1.0).contains(&spec.alpha) {
+            return Err(SceneError::invalid(
+                "fluid.alpha",
+                spec.alpha,
+                "must be in [0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl<const D: usize> PressureScheme<D> for Projection {
+    fn label(&self) -> String {
+        format!("ppe:{}", self.solver.name())
+    }
+
     /// One projection step of length `dt` on the pairs of the current positions.
-    pub(crate) fn step_projection(
+    fn step(
         &mut self,
+        core: &mut FluidCore<D>,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, FluidError> {
+    ) -> Result<FluidReport, FluidError> {
         let t_start = Instant::now();
         let n = parts.len();
-        self.summation_density(parts, pairs);
-        let volume = self.rest_volumes(parts);
-        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &volume);
-        let u_star = self.predictor(parts, pairs, loads, dt);
-        let correction = self.correction(parts, pairs, &volume);
+        core.summation_density(parts, pairs);
+        let volume = core.rest_volumes(parts);
+        let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
+        let u_star = core.predictor(parts, pairs, loads, dt);
+        let correction = core.correction(parts, pairs, &volume);
         // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
         // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
         // pair makes the projection non-normal and lets wall modes grow.
-        let div_operator = match self.spec.pressure_gradient {
+        let div_operator = match self.gradient {
             GradientKind::Symmetric => None,
             GradientKind::Corrected => Some(correction.as_slice()),
         };
@@ -38,7 +115,7 @@ impl<const D: usize> Fluid<D> {
             &volume,
             &u_star,
             div_operator,
-            self.gradient_factor,
+            core.gradient_factor,
         );
         let t_pre = t_start.elapsed().as_secs_f64();
 
@@ -50,12 +127,12 @@ impl<const D: usize> Fluid<D> {
             surface: &surface,
             normal: &normal,
             div_u: &div_u,
-            rho0: &self.rho0,
-            gravity: self.gravity,
-            alpha: self.spec.alpha(),
+            rho0: &core.rho0,
+            gravity: core.gravity,
+            alpha: self.alpha,
             dt,
-            laplacian_factor: self.laplacian_factor,
-            lattice_sum: self.lattice_sum,
+            laplacian_factor: core.laplacian_factor,
+            lattice_sum: core.lattice_sum,
         });
         let t_assembly = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
@@ -75,9 +152,9 @@ impl<const D: usize> Fluid<D> {
             parts.p[a] = p[i];
         }
         // Corrector: u = u* − Δt ∇p/ρ0.
-        let accel = match self.spec.pressure_gradient {
+        let accel = match self.gradient {
             GradientKind::Corrected => {
-                self.corrected_pressure_acceleration(parts, pairs, &volume, &correction, &parts.p)
+                core.corrected_pressure_acceleration(parts, pairs, &volume, &correction, &parts.p)
             }
             GradientKind::Symmetric => {
                 // Walls enter with max(p_w, 0) (Adami et al. 2012): the hydrostatic extension is
@@ -86,8 +163,8 @@ impl<const D: usize> Fluid<D> {
                 // support and lets the surface sink.
                 let clamped: Vec<f64> = parts.p.iter().map(|p| p.max(0.0)).collect();
                 let symmetric =
-                    self.symmetric_pressure_acceleration(parts, pairs, &clamped, &self.rho0);
-                let corrected = self.corrected_pressure_acceleration(
+                    core.symmetric_pressure_acceleration(parts, pairs, &clamped, &core.rho0);
+                let corrected = core.corrected_pressure_acceleration(
                     parts,
                     pairs,
                     &volume,
@@ -106,11 +183,12 @@ impl<const D: usize> Fluid<D> {
             }
         };
         let velocity = kick(parts, &u_star, &accel, dt);
-        let mut report = self.finish(
+        let mut report = core.finish(
             parts,
             pairs,
             dt,
             StepEnd {
+                scheme: PressureScheme::<D>::label(self),
                 volume: &volume,
                 velocity,
                 surface,
@@ -122,22 +200,19 @@ impl<const D: usize> Fluid<D> {
             },
         )?;
         let t_rest = t_pre + t2.elapsed().as_secs_f64();
-        crate::output::merge_report(
-            &mut report,
-            serde_json::json!({
-                "unknowns": stats.unknowns,
-                "nnz": stats.nnz,
-                "factor_nnz": stats.factor_nnz,
-                "pinned": sys.pinned,
-                "residual": stats.residual,
-                "reused_symbolic": stats.reused_symbolic,
-                "wall_assembly_s": t_assembly,
-                "wall_solve_s": t_solve,
-                "wall_solve_setup_s": stats.setup_s,
-                "wall_solve_factor_s": stats.factor_s,
-                "wall_rest_s": t_rest,
-            }),
-        );
+        report.details = Some(SchemeDetails::Projection(ProjectionReport {
+            unknowns: stats.unknowns,
+            nnz: stats.nnz,
+            factor_nnz: stats.factor_nnz,
+            pinned: sys.pinned,
+            residual: stats.residual,
+            reused_symbolic: stats.reused_symbolic,
+            wall_assembly_s: t_assembly,
+            wall_solve_s: t_solve,
+            wall_solve_setup_s: stats.setup_s,
+            wall_solve_factor_s: stats.factor_s,
+            wall_rest_s: t_rest,
+        }));
         Ok(report)
     }
 }

@@ -17,89 +17,155 @@
 //! scene's flow field) plus the hydrostatic pressure below the top of each fluid body, so that still
 //! water starts in equilibrium instead of in free fall.
 
-use super::FluidError;
-use super::{Fluid, PositionUpdate, StepEnd, kick};
+use super::scheme::PressureScheme;
+use super::spec::FluidSpec;
+use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
+use crate::scene::SceneError;
 use rayon::prelude::*;
 
 /// Polytropic exponent of the Tait equation (Monaghan 1994).
 const GAMMA: i32 = 7;
 
-impl<const D: usize> Fluid<D> {
-    /// Tait stiffness B = ρ0 c0² / γ of particle `a`.
-    fn tait_b(&self, a: usize) -> f64 {
-        self.rho0[a] * self.sound_speed * self.sound_speed / GAMMA as f64
+/// The weakly compressible scheme: its sound speed, density diffusion and whether the initial
+/// densities have been set from the hydrostatic pressure.
+pub struct Wcsph {
+    /// Speed of sound c0 [m/s].
+    sound_speed: f64,
+    /// δ of the δ-SPH density diffusion.
+    density_diffusion: f64,
+    initialised: bool,
+}
+
+impl Wcsph {
+    /// The scheme with the scene's options; `reference_speed` sets the default sound speed.
+    pub fn new(spec: &FluidSpec, reference_speed: f64) -> Self {
+        Wcsph {
+            sound_speed: Self::sound_speed_of(spec, reference_speed),
+            density_diffusion: spec.density_diffusion,
+            initialised: false,
+        }
+    }
+
+    /// c0: the scene's `sound_speed`, or 10 × the reference speed (Mach 0.1).
+    pub fn sound_speed_of(spec: &FluidSpec, reference_speed: f64) -> f64 {
+        spec.sound_speed.unwrap_or(10.0 * reference_speed.max(1e-3))
+    }
+
+    /// Checks the options of `wcsph`: `sound_speed`, `density_diffusion`.
+    pub fn validate_options(spec: &FluidSpec) -> Result<(), SceneError> {
+        if let Some(c) = spec.sound_speed
+            && !(c > 0.0 && c.is_finite())
+        {
+            return Err(SceneError::invalid(
+                "fluid.sound_speed",
+                c,
+                "must be > 0 and finite",
+            ));
+        }
+        if !(0.0..=1.0).contains(&spec.density_diffusion) {
+            return Err(SceneError::invalid(
+                "fluid.density_diffusion",
+                spec.density_diffusion,
+                "must be in [0, 1]",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Tait stiffness B = ρ0 c0² / γ for rest density `rho0`.
+    fn tait_b(&self, rho0: f64) -> f64 {
+        rho0 * self.sound_speed * self.sound_speed / GAMMA as f64
     }
 
     /// p = B ((ρ/ρ0)^γ − 1) (Monaghan 1994, eq. 3.1).
-    fn tait_pressure(&self, a: usize, rho: f64) -> f64 {
-        self.tait_b(a) * ((rho / self.rho0[a]).powi(GAMMA) - 1.0)
+    fn tait_pressure(&self, rho0: f64, rho: f64) -> f64 {
+        self.tait_b(rho0) * ((rho / rho0).powi(GAMMA) - 1.0)
     }
 
-    /// ρ = ρ0 (1 + p/B)^(1/γ), the inverse of [`Fluid::tait_pressure`] (p > −B).
-    fn tait_density(&self, a: usize, p: f64) -> f64 {
-        self.rho0[a]
-            * (1.0 + p / self.tait_b(a))
-                .max(1e-6)
-                .powf(1.0 / GAMMA as f64)
+    /// ρ = ρ0 (1 + p/B)^(1/γ), the inverse of [`Wcsph::tait_pressure`] (p > −B).
+    fn tait_density(&self, rho0: f64, p: f64) -> f64 {
+        rho0 * (1.0 + p / self.tait_b(rho0))
+            .max(1e-6)
+            .powf(1.0 / GAMMA as f64)
     }
 
     /// Sets the fluid densities from the initial pressure plus the hydrostatic pressure
-    /// ([`Fluid::add_hydrostatic_pressure`]).
-    fn initialise_wcsph(&mut self, parts: &mut Particles<D>) {
-        self.add_hydrostatic_pressure(parts);
+    /// ([`FluidCore::add_hydrostatic_pressure`]).
+    fn initialise<const D: usize>(&mut self, core: &FluidCore<D>, parts: &mut Particles<D>) {
+        core.add_hydrostatic_pressure(parts);
         for a in 0..parts.len() {
             parts.rho[a] = if parts.kind[a] == Kind::Fluid {
-                self.tait_density(a, parts.p[a])
+                self.tait_density(core.rho0[a], parts.p[a])
             } else {
-                self.rho0[a]
+                core.rho0[a]
             };
         }
         self.initialised = true;
     }
+}
+
+impl<const D: usize> PressureScheme<D> for Wcsph {
+    fn label(&self) -> String {
+        format!("wcsph:c0={:.4}", self.sound_speed)
+    }
+
+    fn sound_speed(&self) -> Option<f64> {
+        Some(self.sound_speed)
+    }
+
+    fn default_artificial_viscosity(&self) -> f64 {
+        0.02
+    }
+
+    /// The density comes from the continuity equation (≈ ρ0 at a surface).
+    fn summation_density(&self) -> bool {
+        false
+    }
 
     /// One WCSPH step of length `dt`.
-    pub(crate) fn step_wcsph(
+    fn step(
         &mut self,
+        core: &mut FluidCore<D>,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, FluidError> {
+    ) -> Result<FluidReport, FluidError> {
         if !self.initialised {
-            self.initialise_wcsph(parts);
+            self.initialise(core, parts);
         }
         let n = parts.len();
         let kernel = pairs.kernel;
         let mut p: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
-                    self.tait_pressure(a, parts.rho[a])
+                    self.tait_pressure(core.rho0[a], parts.rho[a])
                 } else {
                     0.0
                 }
             })
             .collect();
-        self.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+        core.extrapolate_wall_pressure(parts, pairs, &mut p, true);
         let rho: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a].is_boundary() {
-                    self.tait_density(a, p[a])
+                    self.tait_density(core.rho0[a], p[a])
                 } else {
                     parts.rho[a]
                 }
             })
             .collect();
-        let rest_volume = self.rest_volumes(parts);
-        let (surface, near_surface, normal) = self.free_surface(parts, pairs, &rest_volume);
-        let u_star = self.predictor(parts, pairs, loads, dt);
-        let accel = self.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
+        let rest_volume = core.rest_volumes(parts);
+        let (surface, near_surface, normal) = core.free_surface(parts, pairs, &rest_volume);
+        let u_star = core.predictor(parts, pairs, loads, dt);
+        let accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
         let velocity = kick(parts, &u_star, &accel, dt);
         // Continuity with the kicked velocity uⁿ⁺¹: with uⁿ the acoustic pair (ρ, u) would be
         // integrated by forward Euler, which amplifies every pressure wave.
-        let two_delta_h_c0 = 2.0 * self.spec.density_diffusion * kernel.h() * self.sound_speed;
+        let two_delta_h_c0 = 2.0 * self.density_diffusion * kernel.h() * self.sound_speed;
         let c0_sq = self.sound_speed * self.sound_speed;
         let rate: Vec<f64> = (0..n)
             .into_par_iter()
@@ -120,22 +186,23 @@ impl<const D: usize> Fluid<D> {
                         let v_b = parts.mass[b] / rho[b];
                         continuity += v_b * (velocity[a] - vb).dot(&kernel.grad(&r_ab, r));
                         if kb == Kind::Fluid && r > 0.0 {
-                            let hydrostatic = self.rho0[a] * self.gravity.dot(&r_ab) / c0_sq;
+                            let hydrostatic = core.rho0[a] * core.gravity.dot(&r_ab) / c0_sq;
                             diffusion += v_b
                                 * ((rho[a] - rho[b]) - hydrostatic)
                                 * kernel.laplacian_factor(r);
                         }
                     }
                 });
-                rho[a] * continuity / self.gradient_factor + two_delta_h_c0 * diffusion
+                rho[a] * continuity / core.gradient_factor + two_delta_h_c0 * diffusion
             })
             .collect();
-        let correction = self.correction(parts, pairs, &rest_volume);
-        let report = self.finish(
+        let correction = core.correction(parts, pairs, &rest_volume);
+        let report = core.finish(
             parts,
             pairs,
             dt,
             StepEnd {
+                scheme: PressureScheme::<D>::label(self),
                 volume: &rest_volume,
                 velocity,
                 surface,
@@ -149,7 +216,7 @@ impl<const D: usize> Fluid<D> {
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
                 parts.rho[a] += dt * rate[a];
-                parts.p[a] = self.tait_pressure(a, parts.rho[a]);
+                parts.p[a] = self.tait_pressure(core.rho0[a], parts.rho[a]);
             } else {
                 parts.p[a] = p[a];
             }

@@ -1,0 +1,97 @@
+//! Walls seen from the fluid: their velocity in the viscous term, their pressure extrapolated from
+//! the fluid (Adami, Hu & Adams 2012) and the kinematic no-penetration contact.
+
+use super::FluidCore;
+use crate::operators::Pairs;
+use crate::particles::{Kind, Particles, Vector};
+use rayon::prelude::*;
+
+impl<const D: usize> FluidCore<D> {
+    /// Velocities the wall particles take in the viscous term: u_w = 2 u_wall − ũ_w with ũ_w the
+    /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them and walls at rest (Adami,
+    /// Hu & Adams 2012, eq. 23), so that the velocity vanishes on the wall surface, half a spacing
+    /// in front of the first wall layer. With u_w = 0 the no-slip plane sat on that layer, the
+    /// channel was a spacing wider than its walls, and Poiseuille flow started up 7 % too fast.
+    pub(super) fn wall_velocity(&self, parts: &Particles<D>, pairs: &Pairs<D>) -> Vec<Vector<D>> {
+        let kernel = pairs.kernel;
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if !parts.kind[a].is_boundary() {
+                    return Vector::<D>::zeros();
+                }
+                let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
+                pairs.for_each(a, |b, _, r| {
+                    if parts.kind[b] == Kind::Fluid {
+                        let w = kernel.w(r);
+                        sum += parts.v[b] * w;
+                        den += w;
+                    }
+                });
+                if den > 0.0 { -sum / den } else { sum }
+            })
+            .collect()
+    }
+    /// Wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, eq. 27, walls at rest):
+    /// p_w = (Σ_f p_f W_wf + ρ0 g·Σ_f r_wf W_wf) / Σ_f W_wf; walls with no fluid neighbour get 0.
+    /// With `clamp`, no less than 0 (for the symmetric gradient, where the negative hydrostatic
+    /// extension above the waterline would pull); without, the hydrostatic extension, which the
+    /// corrected gradient needs to stay exact at the waterline. Writes the boundary entries of `p`.
+    pub(super) fn extrapolate_wall_pressure(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        p: &mut [f64],
+        clamp: bool,
+    ) {
+        let kernel = pairs.kernel;
+        let wall: Vec<(usize, f64)> = (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .filter(|&a| parts.kind[a].is_boundary())
+            .map(|a| {
+                let (mut num, mut den) = (0.0, 0.0);
+                pairs.for_each(a, |b, r_ab, r| {
+                    if parts.kind[b] == Kind::Fluid {
+                        let w = kernel.w(r);
+                        num += (p[b] + self.rho0[b] * self.gravity.dot(&r_ab)) * w;
+                        den += w;
+                    }
+                });
+                let pw = if den > 0.0 { num / den } else { 0.0 };
+                (a, if clamp { pw.max(0.0) } else { pw })
+            })
+            .collect();
+        for (a, pw) in wall {
+            p[a] = pw;
+        }
+    }
+    /// Wall contact: a fluid particle closer than 0.75 Δx to wall particles (at rest the nearest is Δx
+    /// away) loses the part of its velocity that moves it further in, along n̂ = the mean direction
+    /// away from those wall particles. This is the no-penetration condition applied kinematically;
+    /// it matters for the free-surface particles of a thin front, which carry no pressure to hold
+    /// them off a wall, and it adds no energy (unlike a repulsive force).
+    pub(super) fn wall_contact(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        a: usize,
+        v: Vector<D>,
+    ) -> Vector<D> {
+        let r0 = 0.75 * self.dx;
+        let mut n = Vector::<D>::zeros();
+        pairs.for_each(a, |b, r_ab, r| {
+            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
+                n += r_ab / r * (r0 - r);
+            }
+        });
+        let len = n.norm();
+        if len == 0.0 {
+            return v;
+        }
+        let n = n / len;
+        let vn = v.dot(&n);
+        if vn < 0.0 { v - n * vn } else { v }
+    }
+}
