@@ -406,7 +406,7 @@ rolling_friction = 0.05
         let support = sim.kernel.support();
         sim.dem = Some(crate::dem::Dem::new(
             &spec,
-            &sim.scene,
+            &sim.scene.setup(),
             &mut sim.particles,
             Some(support),
         )?);

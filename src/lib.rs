@@ -20,6 +20,7 @@ pub mod output;
 pub mod particles;
 pub mod run;
 pub mod scene;
+pub mod setup;
 pub mod sim;
 pub mod study;
 pub mod thermal;

@@ -461,7 +461,7 @@ fn check(scene_path: &Path, set: &[String]) -> Result<()> {
         }
     }
     if let Some(spec) = &scene.dem {
-        for line in isph::dem::check_lines(spec, &scene) {
+        for line in isph::dem::check_lines(spec, &scene.setup()) {
             println!("{line}");
         }
     }

@@ -182,7 +182,7 @@ impl<const D: usize> Simulation<D> {
         let fluid = scene
             .fluid
             .clone()
-            .map(|spec| Fluid::new(spec, &scene, &particles, &kernel, speed));
+            .map(|spec| Fluid::new(spec, &scene.setup(), &particles, &kernel, speed));
         if let (Some(dt), Some(fluid)) = (scene.time.dt, &fluid)
             && !scene.time.allow_unstable
         {
@@ -210,14 +210,19 @@ impl<const D: usize> Simulation<D> {
             Some(spec) => {
                 let shared =
                     (scene.fluid.is_some() || scene.thermal.is_some()).then(|| kernel.support());
-                Some(Dem::new(spec, &scene, &mut particles, shared)?)
+                Some(Dem::new(spec, &scene.setup(), &mut particles, shared)?)
             }
             None => None,
         };
-        let mut thermal = scene
-            .thermal
-            .clone()
-            .map(|spec| Thermal::new(spec, &scene, &particles, &kernel));
+        let mut thermal = scene.thermal.clone().map(|spec| {
+            Thermal::new(
+                spec,
+                &scene.setup(),
+                &particles,
+                &kernel,
+                scene.fluid.is_some(),
+            )
+        });
         if let (Some(th), Some(dem), Some(spec)) = (&mut thermal, &dem, &scene.dem) {
             th.use_dem_contacts(dem.radius.clone(), spec.gas());
         }

@@ -36,7 +36,7 @@ pub mod heat;
 
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::{Scene, SceneError, positive};
+use crate::setup::{SceneError, Setup, positive};
 use contact::{PairLaw, V3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -159,8 +159,9 @@ impl DemMaterial {
 }
 
 impl DemSpec {
-    /// Checks values and names against the scene.
-    pub fn validate(&self, scene: &Scene) -> Result<(), SceneError> {
+    /// Checks values and names against the scene's materials and bodies (rules that join the
+    /// `[dem]` table with another are in [`crate::scene::Scene::validate`]).
+    pub fn validate(&self, setup: &Setup) -> Result<(), SceneError> {
         if self.materials.is_empty() {
             return Err(SceneError::invalid(
                 "dem.materials",
@@ -201,10 +202,10 @@ impl DemSpec {
                 "must be in [0, 1]",
             ));
         }
-        let support = 2.0 * scene.h();
+        let support = 2.0 * setup.h;
         for (i, m) in self.materials.iter().enumerate() {
             let key = |s: &str| format!("dem.materials[{i}].{s}");
-            if scene.material_index(&m.material).is_none() {
+            if setup.material_index(&m.material).is_none() {
                 return Err(SceneError::invalid(
                     key("material"),
                     &m.material,
@@ -214,7 +215,7 @@ impl DemSpec {
             positive(&key("diameter"), m.diameter)?;
             // Contacts are found in the neighbour list (radius 2h): a contact reaches (d + Δx)/2
             // to a wall particle and d to a grain; a quarter of the list is left as margin.
-            let reach = m.diameter.max(0.5 * (m.diameter + scene.dx));
+            let reach = m.diameter.max(0.5 * (m.diameter + setup.dx));
             if reach > 0.75 * support {
                 return Err(SceneError::invalid(
                     key("diameter"),
@@ -252,21 +253,7 @@ impl DemSpec {
                 }
             }
         }
-        if scene.fluid.is_some() && scene.dim != 3 {
-            return Err(SceneError::invalid(
-                "dem",
-                "2-D",
-                "the grain–fluid coupling (Stokes drag of spheres) is a 3-D model; a 2-D scene cannot have both [dem] and [fluid]",
-            ));
-        }
-        if scene.thermal.is_some() && scene.dim != 3 {
-            return Err(SceneError::invalid(
-                "dem",
-                "[dem] with [thermal]",
-                "grain heat transfer (contact conductance 2 k a, Batchelor & O'Brien) is a 3-D model; a 2-D scene cannot have both",
-            ));
-        }
-        for (bi, b) in scene.bodies.iter().enumerate() {
+        for (bi, b) in setup.bodies.iter().enumerate() {
             if b.kind == Kind::Grain && !self.materials.iter().any(|m| m.material == b.material) {
                 return Err(SceneError::invalid(
                     format!("bodies[{bi}].material"),
@@ -415,12 +402,12 @@ impl<const D: usize> Dem<D> {
     /// kernel support); without one the DEM sizes its own list.
     pub fn new(
         spec: &DemSpec,
-        scene: &Scene,
+        setup: &Setup,
         parts: &mut Particles<D>,
         shared_list: Option<f64>,
     ) -> Result<Self, SceneError> {
         let n = parts.len();
-        let g = scene.gravity();
+        let g = &setup.gravity;
         let mut radius = vec![0.0; n];
         let mut inertia = vec![0.0; n];
         let mut laws = vec![None; n];
@@ -429,7 +416,7 @@ impl<const D: usize> Dem<D> {
         let mut d_min = f64::INFINITY;
         for a in 0..n {
             let mi = parts.material[a] as usize;
-            let name = &scene.materials[mi].name;
+            let name = &setup.materials[mi].name;
             match parts.kind[a] {
                 Kind::Grain => {
                     let Some(m) = spec.materials.iter().find(|m| &m.material == name) else {
@@ -438,14 +425,14 @@ impl<const D: usize> Dem<D> {
                     let r = 0.5 * m.diameter;
                     if spec.initial_jitter > 0.0 {
                         // Each component within ±jitter (Δx − d)/(2√D): neighbours stay apart.
-                        let amp = spec.initial_jitter * (scene.dx - m.diameter).max(0.0)
+                        let amp = spec.initial_jitter * (setup.dx - m.diameter).max(0.0)
                             / (2.0 * (D as f64).sqrt());
                         for k in 0..D {
                             let u = unit_random((a * D + k) as u64);
                             parts.x[a][k] += amp * (2.0 * u - 1.0);
                         }
                     }
-                    let mass = grain_mass(D, m.diameter, scene.materials[mi].density);
+                    let mass = grain_mass(D, m.diameter, setup.materials[mi].density);
                     parts.mass[a] = mass;
                     radius[a] = r;
                     inertia[a] = if D == 2 { 0.5 } else { 0.4 } * mass * r * r;
@@ -468,10 +455,10 @@ impl<const D: usize> Dem<D> {
                     ));
                     tc_min = tc_min.min(contact::contact_time(kn, reduced, zeta));
                     stable_min = stable_min.min(contact::stable_step(kn, reduced, zeta));
-                    reach = reach.max(m.diameter.max(r + 0.5 * scene.dx));
+                    reach = reach.max(m.diameter.max(r + 0.5 * setup.dx));
                     d_min = d_min.min(m.diameter);
                 }
-                Kind::Wall | Kind::Solid => radius[a] = 0.5 * scene.dx,
+                Kind::Wall | Kind::Solid => radius[a] = 0.5 * setup.dx,
                 _ => {}
             }
         }
@@ -963,12 +950,12 @@ impl<const D: usize> Dem<D> {
 
 /// Lines for `isph check`: per DEM material the grain mass, k_n, ζ, the grain–grain contact
 /// duration, its stability limit and the DEM step that follows.
-pub fn check_lines(spec: &DemSpec, scene: &Scene) -> Vec<String> {
+pub fn check_lines(spec: &DemSpec, setup: &Setup) -> Vec<String> {
     spec.materials
         .iter()
         .filter_map(|m| {
-            let rho = scene.materials[scene.material_index(&m.material)?].density;
-            let mass = grain_mass(scene.dim, m.diameter, rho);
+            let rho = setup.materials[setup.material_index(&m.material)?].density;
+            let mass = grain_mass(setup.dim, m.diameter, rho);
             let (k, zeta) = m.law(mass);
             let tc = contact::contact_time(k, 0.5 * mass, zeta);
             let stable = contact::stable_step(k, 0.5 * mass, zeta);

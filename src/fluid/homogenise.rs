@@ -53,7 +53,7 @@ use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::SceneError;
+use crate::setup::SceneError;
 use rayon::prelude::*;
 use serde::Serialize;
 

@@ -46,7 +46,7 @@ use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::Scene;
+use crate::setup::Setup;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -158,13 +158,13 @@ impl<const D: usize> Fluid<D> {
     /// Sets up the fluid module for a scene whose `[fluid]` table is `spec`.
     pub fn new(
         spec: FluidSpec,
-        scene: &Scene,
+        setup: &Setup,
         parts: &Particles<D>,
         kernel: &Kernel<D>,
         reference_speed: f64,
     ) -> Self {
-        let scheme = scheme::build::<D>(&spec, kernel, scene.dx, reference_speed);
-        let core = FluidCore::new(spec, scheme.as_ref(), scene, parts, kernel, reference_speed);
+        let scheme = scheme::build::<D>(&spec, kernel, setup.dx, reference_speed);
+        let core = FluidCore::new(spec, scheme.as_ref(), setup, parts, kernel, reference_speed);
         Fluid { core, scheme }
     }
 
@@ -234,22 +234,22 @@ impl<const D: usize> FluidCore<D> {
     fn new(
         spec: FluidSpec,
         scheme: &dyn PressureScheme<D>,
-        scene: &Scene,
+        setup: &Setup,
         parts: &Particles<D>,
         kernel: &Kernel<D>,
         reference_speed: f64,
     ) -> Self {
-        let g = scene.gravity();
+        let g = &setup.gravity;
         let gravity = Vector::<D>::from_fn(|k, _| g[k]);
         let rho0: Vec<f64> = parts
             .material
             .iter()
-            .map(|&m| scene.materials[m as usize].density)
+            .map(|&m| setup.materials[m as usize].density)
             .collect();
         let mu: Vec<f64> = parts
             .material
             .iter()
-            .map(|&m| scene.materials[m as usize].viscosity)
+            .map(|&m| setup.materials[m as usize].viscosity)
             .collect();
         let threshold = spec
             .free_surface_threshold
@@ -257,12 +257,12 @@ impl<const D: usize> FluidCore<D> {
         let velocity_bound = spec
             .velocity_bound
             .unwrap_or(20.0 * reference_speed.max(1e-3));
-        let lattice_div_r = operators::lattice_position_divergence(kernel, scene.dx);
+        let lattice_div_r = operators::lattice_position_divergence(kernel, setup.dx);
         FluidCore {
-            lattice_sum: operators::lattice_kernel_sum(kernel, scene.dx),
+            lattice_sum: operators::lattice_kernel_sum(kernel, setup.dx),
             lattice_div_r,
             gradient_factor: lattice_div_r / D as f64,
-            laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
+            laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             threshold,
             gravity,
             rho0,
@@ -273,7 +273,7 @@ impl<const D: usize> FluidCore<D> {
                 .unwrap_or(scheme.default_artificial_viscosity()),
             velocity_scale: scheme.sound_speed().unwrap_or(reference_speed),
             density_is_summation: scheme.summation_density(),
-            dx: scene.dx,
+            dx: setup.dx,
             surface: vec![false; parts.len()],
             spec,
         }

@@ -11,7 +11,7 @@ use super::{
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::Particles;
-use crate::scene::SceneError;
+use crate::setup::SceneError;
 use serde::Serialize;
 use std::time::Instant;
 

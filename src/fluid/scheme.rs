@@ -13,7 +13,7 @@ use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::Particles;
-use crate::scene::SceneError;
+use crate::setup::SceneError;
 
 /// A pressure scheme: one step of the fluid on the shared state and operators of [`FluidCore`].
 pub trait PressureScheme<const D: usize>: Send {

@@ -2,7 +2,7 @@
 //! that belong to one scheme are checked by that scheme ([`super::scheme::validate_options`]).
 
 pub use crate::linalg::SolverKind;
-use crate::scene::SceneError;
+use crate::setup::SceneError;
 use serde::{Deserialize, Serialize};
 
 /// Pressure scheme.

@@ -23,7 +23,7 @@ use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::SceneError;
+use crate::setup::SceneError;
 use rayon::prelude::*;
 
 /// Polytropic exponent of the Tait equation (Monaghan 1994).

@@ -82,7 +82,7 @@ impl HeatReference {
         };
         let mi = scene.material_index(&b.material).unwrap_or(0);
         let tm = thermal
-            .material(scene, mi)
+            .material(&scene.materials, mi)
             .ok_or_else(|| format!("material of `{body}` has no [[thermal.materials]] entry"))?;
         let rho = scene.materials[mi].density;
         let k_s = constant(&tm.conductivity, "solid")?;

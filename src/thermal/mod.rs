@@ -63,7 +63,7 @@ use crate::dem::heat::{self, GasGap};
 use crate::kernel::Kernel;
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::{Scene, Shape};
+use crate::setup::{Setup, Shape};
 use enthalpy::Phase;
 use isph_solvers::LinearSolver;
 use rayon::prelude::*;
@@ -195,10 +195,17 @@ struct Heat {
 }
 
 impl<const D: usize> Thermal<D> {
-    /// Builds the module from a validated scene and its particles.
-    pub fn new(spec: ThermalSpec, scene: &Scene, parts: &Particles<D>, kernel: &Kernel<D>) -> Self {
-        let phases: Vec<Option<Phase>> = (0..scene.materials.len())
-            .map(|m| spec.material(scene, m).map(|t| t.phase()))
+    /// Builds the module from a validated scene's setup and its particles; `with_fluid`: the
+    /// scene has a fluid for fully molten particles to become (`change_kind`).
+    pub fn new(
+        spec: ThermalSpec,
+        setup: &Setup,
+        parts: &Particles<D>,
+        kernel: &Kernel<D>,
+        with_fluid: bool,
+    ) -> Self {
+        let phases: Vec<Option<Phase>> = (0..setup.materials.len())
+            .map(|m| spec.material(setup.materials, m).map(|t| t.phase()))
             .collect();
         let n = parts.len();
         let default_t = spec.initial.unwrap_or(spec.ambient);
@@ -211,7 +218,7 @@ impl<const D: usize> Thermal<D> {
             let Some(phase) = &phases[parts.material[a] as usize] else {
                 continue;
             };
-            let body = &scene.bodies[parts.body[a] as usize];
+            let body = &setup.bodies[parts.body[a] as usize];
             let tb = spec.bodies.iter().find(|b| b.body == body.name);
             let t0 = tb.and_then(|b| b.initial).unwrap_or(default_t);
             let fl = tb.map(|b| b.liquid_fraction).unwrap_or(0.0);
@@ -222,7 +229,7 @@ impl<const D: usize> Thermal<D> {
             temperature[a] = phase.temperature(h[a]);
         }
         let body_of = |name: &str| {
-            scene
+            setup
                 .bodies
                 .iter()
                 .position(|b| b.name == name)
@@ -236,7 +243,7 @@ impl<const D: usize> Thermal<D> {
                 let Some(face) = Face::parse(f, D) else {
                     continue;
                 };
-                match (c.temperature, &scene.bodies[bi].shape) {
+                match (c.temperature, &setup.bodies[bi].shape) {
                     (Some(t), Shape::Box { min, max }) => planes.push(Plane {
                         body: bi as u16,
                         axis: face.axis,
@@ -262,7 +269,7 @@ impl<const D: usize> Thermal<D> {
             .solver
             .build(spec.tolerance, spec.max_iterations.unwrap_or(10_000));
         Thermal {
-            change_kind: spec.change_kind && scene.fluid.is_some(),
+            change_kind: spec.change_kind && with_fluid,
             spec,
             phases,
             active,
@@ -273,8 +280,8 @@ impl<const D: usize> Thermal<D> {
             planes,
             surfaces,
             solver,
-            laplacian_factor: operators::lattice_laplacian_moment(kernel, scene.dx),
-            dx: scene.dx,
+            laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
+            dx: setup.dx,
             dem_heat: None,
             molten_once: vec![false; n],
         }

@@ -3,7 +3,7 @@
 
 use super::enthalpy::{Conductivity, Phase};
 use crate::linalg::SolverKind;
-use crate::scene::{Scene, SceneError, Shape, positive};
+use crate::setup::{Material, SceneError, Setup, Shape, positive};
 use serde::{Deserialize, Serialize};
 
 fn default_tolerance() -> f64 {
@@ -188,8 +188,9 @@ impl Face {
 }
 
 impl ThermalSpec {
-    /// Checks values and names against the scene; errors name the key.
-    pub fn validate(&self, scene: &Scene) -> Result<(), SceneError> {
+    /// Checks values and names against the scene's materials and bodies; errors name the key
+    /// (rules that join `[thermal]` with another table are in [`crate::scene::Scene::validate`]).
+    pub fn validate(&self, setup: &Setup) -> Result<(), SceneError> {
         positive("thermal.tolerance", self.tolerance)?;
         if !(self.theta >= 0.5 && self.theta <= 1.0) {
             return Err(SceneError::invalid(
@@ -219,7 +220,7 @@ impl ThermalSpec {
         }
         for (i, m) in self.materials.iter().enumerate() {
             let key = |s: &str| format!("thermal.materials[{i}].{s}");
-            if scene.material_index(&m.material).is_none() {
+            if setup.material_index(&m.material).is_none() {
                 return Err(SceneError::invalid(
                     key("material"),
                     &m.material,
@@ -263,7 +264,7 @@ impl ThermalSpec {
             }
         }
         let body_index = |key: String, name: &str| {
-            scene
+            setup
                 .bodies
                 .iter()
                 .position(|b| b.name == name)
@@ -297,20 +298,20 @@ impl ThermalSpec {
                 ));
             }
             for f in &c.faces {
-                if Face::parse(f, scene.dim).is_none() {
+                if Face::parse(f, setup.dim).is_none() {
                     return Err(SceneError::invalid(
                         key("faces"),
                         f,
                         format!(
                             "faces are x-, x+, y-, y+{} ",
-                            if scene.dim == 3 { ", z-, z+" } else { "" }
+                            if setup.dim == 3 { ", z-, z+" } else { "" }
                         ),
                     ));
                 }
             }
             if let Some(t) = c.temperature {
                 positive(&key("temperature"), t)?;
-                if !matches!(scene.bodies[bi].shape, Shape::Box { .. }) {
+                if !matches!(setup.bodies[bi].shape, Shape::Box { .. }) {
                     return Err(SceneError::invalid(
                         key("temperature"),
                         t,
@@ -343,19 +344,12 @@ impl ThermalSpec {
                 ));
             }
         }
-        if scene.fluid.is_none() && scene.time.dt.is_none() {
-            return Err(SceneError::invalid(
-                "time.dt",
-                "absent",
-                "a thermal scene without [fluid] needs a fixed time.dt (the implicit solve has no stability limit to take it from)",
-            ));
-        }
         Ok(())
     }
 
-    /// The thermal entry of scene material `m`, if any.
-    pub fn material(&self, scene: &Scene, m: usize) -> Option<&ThermalMaterial> {
-        let name = &scene.materials.get(m)?.name;
+    /// The thermal entry of scene material `m` (an index into `materials`), if any.
+    pub fn material(&self, materials: &[Material], m: usize) -> Option<&ThermalMaterial> {
+        let name = &materials.get(m)?.name;
         self.materials.iter().find(|t| &t.material == name)
     }
 }
