@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
+pub mod coupling;
 pub mod dem;
 pub mod fluid;
 pub mod geometry;

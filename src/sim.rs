@@ -2,6 +2,8 @@
 //! applies the stop rules and hands frames and diagnostics to observers (which write files and
 //! show progress; the physics writes nothing itself).
 
+use crate::coupling::grain_fluid;
+use crate::coupling::grain_heat::{GasGap, GrainHeat};
 use crate::dem::Dem;
 use crate::fluid::Fluid;
 use crate::geometry;
@@ -224,7 +226,10 @@ impl<const D: usize> Simulation<D> {
             )
         });
         if let (Some(th), Some(dem), Some(spec)) = (&mut thermal, &dem, &scene.dem) {
-            th.use_dem_contacts(dem.radius.clone(), spec.gas());
+            th.use_pair_paths(Box::new(GrainHeat {
+                radius: dem.radius.clone(),
+                gas: GasGap::of(spec),
+            }));
         }
         Ok(Simulation {
             scene,
@@ -360,24 +365,16 @@ impl<const D: usize> Simulation<D> {
             force.apply(&self.particles, &mut self.loads);
         }
         if let Some(dem) = &mut self.dem {
-            let report = match &mut self.fluid {
-                Some(fluid) => {
-                    // Two-way coupling: the grains' drag reaction is a load on the fluid.
-                    let mut reaction = vec![crate::particles::Vector::<D>::zeros(); x0.len()];
-                    let fields = crate::dem::fluid::FluidFields {
-                        rho0: &fluid.core.rho0,
-                        mu: &fluid.core.mu,
-                        lattice_sum: fluid.core.lattice_sum,
-                    };
-                    let report = dem.step(
-                        &mut self.particles,
-                        &pairs,
-                        dt,
-                        Some((&fields, &mut reaction)),
-                    );
-                    self.loads.add_acceleration(&reaction);
-                    report
-                }
+            let report = match &self.fluid {
+                // Two-way coupling: the grains' drag reaction is a load on the fluid.
+                Some(fluid) => grain_fluid::step(
+                    dem,
+                    &fluid.core,
+                    &mut self.particles,
+                    &pairs,
+                    dt,
+                    &mut self.loads,
+                ),
                 None => dem.step(&mut self.particles, &pairs, dt, None),
             }
             .map_err(|source| SimError::Dem { t: self.t, source })?;

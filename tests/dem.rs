@@ -415,7 +415,7 @@ liquid_fraction = 1.0
 "#;
     let mut sim = grain_on_wall(extra, &["dem.gas_conductivity=0.05"]);
     let m = sim.particles.mass[1];
-    let gas = sim.scene.dem.as_ref().unwrap().gas();
+    let gas = isph::coupling::grain_heat::GasGap::of(sim.scene.dem.as_ref().unwrap());
     sim.step_once().unwrap();
     assert!(sim.thermal.as_ref().unwrap().molten_once[1]);
     let mut checked = 0;
@@ -426,7 +426,7 @@ liquid_fraction = 1.0
         let t1 = sim.thermal.as_ref().unwrap().temperature[1];
         if t0 < 349.0 && t0 > 300.01 {
             let hc = 2.0 * 1.5 * (0.25e-3 * (0.001 - gap).max(0.0)).sqrt();
-            let hg = 0.05 * isph::dem::heat::gas_factor(0.5e-3, 0.5e-3, gap, &gas);
+            let hg = 0.05 * isph::coupling::grain_heat::gas_factor(0.5e-3, 0.5e-3, gap, &gas);
             let expected = 300.0 + (t0 - 300.0) / (1.0 + (hc + hg) * 1e-4 / (m * 1.0));
             assert!(
                 ((t1 - 300.0) / (expected - 300.0) - 1.0).abs() < 1e-9,
@@ -489,8 +489,8 @@ fn grain_settles_in_a_viscous_liquid_at_the_stokes_velocity() {
             worst_balance =
                 worst_balance.max((drag[k] + reaction[k]).abs() / drag[2].abs().max(1e-30));
         }
-        if let Some(l) = sim.dem.as_ref().unwrap().fluid_load(g) {
-            buoyancy.push(l.pressure[2] / (1000.0 * volume * 9.81));
+        if let Some(l) = sim.dem.as_ref().unwrap().external_load(g) {
+            buoyancy.push(l.force[2] / (1000.0 * volume * 9.81));
             carried = -l.velocity[2];
         }
     }

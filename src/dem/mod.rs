@@ -31,8 +31,6 @@
 //! the dashpot at vⁿ missed the restitution of `cases/dem_drop.toml` by 1.6 % at t_c/50.
 
 pub mod contact;
-pub mod fluid;
-pub mod heat;
 
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
@@ -94,17 +92,6 @@ pub struct DemSpec {
     /// Smallest gap of the gas path [m] (default 4e-10, MFiX).
     #[serde(default = "default_gas_min_gap")]
     pub gas_min_gap: f64,
-}
-
-impl DemSpec {
-    /// The gas-lens parameters.
-    pub fn gas(&self) -> heat::GasGap {
-        heat::GasGap {
-            conductivity: self.gas_conductivity,
-            lens: self.gas_lens,
-            min_gap: self.gas_min_gap,
-        }
-    }
 }
 
 /// DEM properties of one scene material (its density is the scene material's).
@@ -266,6 +253,18 @@ impl DemSpec {
     }
 }
 
+/// A load on a grain from outside the DEM for one scene step, held over its sub-steps: a force
+/// and a linear drag β (u − v) toward a velocity u.
+#[derive(Debug, Clone, Copy)]
+pub struct ExternalLoad<const D: usize> {
+    /// Force [N] (the fluid's pressure force −V_g ∇p).
+    pub force: Vector<D>,
+    /// Drag coefficient β [kg/s].
+    pub beta: f64,
+    /// Velocity the drag pulls toward [m/s].
+    pub velocity: Vector<D>,
+}
+
 /// Why a DEM step failed.
 #[derive(Debug, thiserror::Error)]
 pub enum DemError {
@@ -318,8 +317,10 @@ pub struct Dem<const D: usize> {
     laws: Vec<Option<(PairLaw, f64)>>,
     /// The particle is a grain with a law (a moving contact partner).
     is_grain: Vec<bool>,
-    /// The fluid's load per grain of the current step (empty without a fluid).
-    fluid_loads: Vec<Option<fluid::FluidLoad<D>>>,
+    /// The external load per grain of the current step (empty without one).
+    external_loads: Vec<Option<ExternalLoad<D>>>,
+    /// The mean drag β (ũ − v) per grain over the last step's sub-steps (for the reaction).
+    mean_drag: Vec<Vector<D>>,
     gravity: Vector<D>,
     /// The DEM step [s].
     pub dt: f64,
@@ -500,7 +501,8 @@ impl<const D: usize> Dem<D> {
             alpha: vec![V3::zeros(); n],
             primed: false,
             is_grain: laws.iter().map(Option::is_some).collect(),
-            fluid_loads: Vec::new(),
+            external_loads: Vec::new(),
+            mean_drag: Vec::new(),
             laws,
             gravity: Vector::<D>::from_fn(|k, _| g[k]),
             dt,
@@ -514,7 +516,7 @@ impl<const D: usize> Dem<D> {
     /// Particle `a` is a grain the DEM moves: it has a law and is still of kind grain (a grain that
     /// melted into fluid is not).
     #[inline]
-    fn moves(&self, parts: &Particles<D>, a: usize) -> bool {
+    pub fn moves(&self, parts: &Particles<D>, a: usize) -> bool {
         self.is_grain[a] && parts.kind[a] == Kind::Grain
     }
 
@@ -551,34 +553,34 @@ impl<const D: usize> Dem<D> {
     }
 
     /// Advances the grains over a scene step `dt` in ⌈dt/Δt_DEM⌉ sub-steps (more where a grain's
-    /// fluid drag needs them); returns diagnostics. With `coupling` the grains feel the fluid
-    /// ([`fluid`]) and the drag's reaction is added to the fluid accelerations it holds.
+    /// drag needs them); returns diagnostics. `external` holds, per particle, a load from outside
+    /// the DEM (the fluid's, [`crate::coupling::grain_fluid`]), held over the sub-steps; the mean
+    /// drag each loaded grain took is then [`Dem::drag_reactions`].
     pub fn step(
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         dt: f64,
-        coupling: Option<(&fluid::FluidFields, &mut [Vector<D>])>,
+        external: Option<&[Option<ExternalLoad<D>>]>,
     ) -> Result<serde_json::Value, DemError> {
         let t0 = Instant::now();
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
-        self.fluid_loads = match &coupling {
-            Some((fields, _)) => grains
-                .par_iter()
-                .with_min_len(256)
-                .map(|&a| fluid::load_on(a, 2.0 * self.radius[a], parts, pairs, fields))
+        self.external_loads = match external {
+            Some(loads) => grains
+                .iter()
+                .map(|&a| loads.get(a).copied().flatten())
                 .collect(),
             None => Vec::new(),
         };
         // Explicit drag is stable for h < 2 m/β; keep h ≤ m/(2β).
         let drag_limit = grains
             .iter()
-            .zip(&self.fluid_loads)
+            .zip(&self.external_loads)
             .filter_map(|(&a, l)| l.map(|l| 0.5 * parts.mass[a] / l.beta))
             .fold(f64::INFINITY, f64::min);
         let substeps = (dt / self.dt).ceil().max((dt / drag_limit).ceil()).max(1.0) as usize;
         let h = dt / substeps as f64;
-        let mut drag_impulse = vec![Vector::<D>::zeros(); self.fluid_loads.len()];
+        let mut drag_impulse = vec![Vector::<D>::zeros(); self.external_loads.len()];
         let x_start: Vec<Vector<D>> = grains.iter().map(|&a| parts.x[a]).collect();
         let (mut contacts_total, mut max_overlap) = (0usize, 0.0f64);
         // Contact candidates: the neighbours within 1.2 (R_a + R_b), rebuilt from the step's list
@@ -594,7 +596,7 @@ impl<const D: usize> Dem<D> {
         let mut slots_s = t_slots.elapsed().as_secs_f64();
         let mut forces_s = 0.0;
         let mut x_ref: Vec<Vector<D>> = grains.iter().map(|&a| parts.x[a]).collect();
-        if !self.primed || !self.fluid_loads.is_empty() {
+        if !self.primed || !self.external_loads.is_empty() {
             // (With a fluid the loads change between steps: the first kick needs this step's.)
             self.evaluate(
                 &grains,
@@ -654,7 +656,7 @@ impl<const D: usize> Dem<D> {
                 &mut max_overlap,
             );
             forces_s += t_forces.elapsed().as_secs_f64();
-            for (k, load) in self.fluid_loads.iter().enumerate() {
+            for (k, load) in self.external_loads.iter().enumerate() {
                 if let Some(l) = load {
                     // The drag this sub-step's force evaluation applied.
                     drag_impulse[k] += (l.velocity - parts.v[grains[k]]) * (l.beta * h);
@@ -685,16 +687,13 @@ impl<const D: usize> Dem<D> {
             }
         }
         let mut drag_total = Vector::<D>::zeros();
-        if let Some((fields, acceleration)) = coupling {
-            for (k, &a) in grains.iter().enumerate() {
-                if let Some(load) = &self.fluid_loads[k] {
-                    let mean = drag_impulse[k] / dt;
-                    drag_total += mean;
-                    fluid::spread_reaction(a, mean, load, parts, pairs, fields, acceleration);
-                }
+        self.mean_drag = drag_impulse.iter().map(|j| j / dt).collect();
+        for (load, mean) in self.external_loads.iter().zip(&self.mean_drag) {
+            if load.is_some() {
+                drag_total += mean;
             }
         }
-        let immersed = self.fluid_loads.iter().filter(|l| l.is_some()).count();
+        let immersed = self.external_loads.iter().filter(|l| l.is_some()).count();
         let kinetic = self.kinetic_energy(parts);
         // Packing of the bed's core: the grains' bounding box shrunk by two diameters on each side.
         let d_max = grains
@@ -783,8 +782,8 @@ impl<const D: usize> Dem<D> {
         for (k, (&a, (f, m, count, overlap))) in grains.iter().zip(loads).enumerate() {
             let mass = parts.mass[a];
             let mut force = from3::<D>(&f) + self.external_force[a];
-            if let Some(Some(l)) = self.fluid_loads.get(k) {
-                force += l.pressure + (l.velocity - parts.v[a]) * l.beta;
+            if let Some(Some(l)) = self.external_loads.get(k) {
+                force += l.force + (l.velocity - parts.v[a]) * l.beta;
             }
             self.acc[a] = force / mass + self.gravity;
             let mut alpha = m / self.inertia[a];
@@ -930,10 +929,21 @@ impl<const D: usize> Dem<D> {
         }
     }
 
-    /// The fluid's load on particle `a` in the last step, if it is an immersed grain.
-    pub fn fluid_load(&self, a: usize) -> Option<fluid::FluidLoad<D>> {
+    /// The external load on particle `a` in the last step, if it is a loaded grain.
+    pub fn external_load(&self, a: usize) -> Option<ExternalLoad<D>> {
         let k = self.grain_ids.iter().position(|&g| g == a)?;
-        self.fluid_loads.get(k).copied().flatten()
+        self.external_loads.get(k).copied().flatten()
+    }
+
+    /// The loaded grains of the last step with the mean drag β (ũ − v) they took over its
+    /// sub-steps [N], in grain order: what the medium that dragged them takes back.
+    pub fn drag_reactions(&self) -> impl Iterator<Item = (usize, Vector<D>)> + '_ {
+        self.grain_ids
+            .iter()
+            .zip(&self.external_loads)
+            .zip(&self.mean_drag)
+            .filter(|((_, load), _)| load.is_some())
+            .map(|((&a, _), &drag)| (a, drag))
     }
 
     /// Total kinetic energy (translation and rotation) of the grains.

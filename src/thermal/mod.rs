@@ -41,7 +41,7 @@
 //!   through G_ab.
 //!
 //! Grains (a scene with `[dem]`): a grain and a grain, wall or solid particle exchange heat through
-//! their contact spot and the gas lens between them ([`crate::dem::heat`]); a grain in a fluid
+//! their contact spot and the gas lens between them ([`crate::coupling::grain_heat`]); a grain in a fluid
 //! (molten slag) at h = Nu k_f / d, Nu = 2 (a sphere in a still liquid; Ranz & Marshall 1952 at
 //! Re → 0), H = 2π d k_f shared among its fluid neighbours with weights V_f W_gf / Σ V_f W_gf;
 //! any other pair as SPH particles. Grains take no mirror ghosts. States of a phase-change material: powder (solid, `conductivity`), melt (f_l > 0,
@@ -55,17 +55,18 @@
 
 pub mod analytic;
 pub mod enthalpy;
+pub mod paths;
 pub mod spec;
 
 pub use spec::ThermalSpec;
 
-use crate::dem::heat::{self, GasGap};
 use crate::kernel::Kernel;
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::{Setup, Shape};
 use enthalpy::Phase;
 use isph_solvers::LinearSolver;
+use paths::PairPaths;
 use rayon::prelude::*;
 use spec::Face;
 use sprs::CsMat;
@@ -168,19 +169,13 @@ pub struct Thermal<const D: usize> {
     laplacian_factor: f64,
     /// The scene has a fluid, and melting may change kinds.
     change_kind: bool,
-    /// The DEM's heat paths when the scene has `[dem]`.
-    dem_heat: Option<DemHeat>,
+    /// Heat paths another model supplies for some pairs (the grain contacts of
+    /// [`crate::coupling::grain_heat`] when the scene has `[dem]`).
+    pair_paths: Option<Box<dyn PairPaths<D>>>,
     /// The particle has been fully molten (f_l = 1) at some step: solid again, it is re-solidified
     /// slag with its material's `resolidified_conductivity`.
     pub molten_once: Vec<bool>,
     dx: f64,
-}
-
-/// Contact radii of the DEM (grains d/2, walls and solids Δx/2) and its gas path.
-#[derive(Debug, Clone)]
-struct DemHeat {
-    radius: Vec<f64>,
-    gas: GasGap,
 }
 
 /// The nonlinear residuals R_a of one iterate, the heat rates (total, across the boundaries), the
@@ -282,18 +277,14 @@ impl<const D: usize> Thermal<D> {
             solver,
             laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             dx: setup.dx,
-            dem_heat: None,
+            pair_paths: None,
             molten_once: vec![false; n],
         }
     }
 
-    /// Makes pairs with a grain conduct as the DEM's spheres do (methods.md §5.4): a grain and a
-    /// grain, wall or solid particle through their contact spot, H_c = 2 k̄ a with a = √(R* δ)
-    /// (Batchelor & O'Brien 1977), and through the gas lens between them, H_g = k_g ∫ 2π r dr /
-    /// gap ([`crate::dem::heat`]); a grain and a fluid particle at Nu = 2 (module doc). `radius` is
-    /// the DEM's per-particle contact radius.
-    pub fn use_dem_contacts(&mut self, radius: Vec<f64>, gas: GasGap) {
-        self.dem_heat = Some(DemHeat { radius, gas });
+    /// Lets `paths` set the conduction of the pairs it claims ([`PairPaths`]).
+    pub fn use_pair_paths(&mut self, paths: Box<dyn PairPaths<D>>) {
+        self.pair_paths = Some(paths);
     }
 
     /// The phase model of particle `a` (active particles only).
@@ -342,25 +333,17 @@ impl<const D: usize> Thermal<D> {
         let pair_w = |a: usize, b: usize, r: f64| {
             -2.0 * volume[a] * volume[b] * pairs.kernel.laplacian_factor(r) / lambda
         };
-        // Per grain, Σ_f V_f W_gf over its fluid neighbours: the grain–fluid conductance is shared
-        // among them with these weights (the same from both sides, so the pair stays symmetric).
-        let fluid_sum: Vec<f64> = match &self.dem_heat {
-            Some(_) => (0..n)
-                .into_par_iter()
-                .with_min_len(256)
-                .map(|g| {
-                    let mut sum = 0.0;
-                    if self.active[g] && parts.kind[g] == Kind::Grain {
-                        pairs.for_each(g, |f, _, r| {
-                            if self.active[f] && parts.kind[f] == Kind::Fluid {
-                                sum += volume[f] * pairs.kernel.w(r);
-                            }
-                        });
-                    }
-                    sum
-                })
-                .collect(),
+        let prepared = match &self.pair_paths {
+            Some(paths) => paths.prepare(parts, pairs, volume, &self.active),
             None => Vec::new(),
+        };
+        let conductivity = |f: usize| {
+            let phase = self.phase(parts, f);
+            phase.conductivity_of(
+                self.temperature[f],
+                phase.liquid_fraction(self.enthalpy[f]),
+                self.molten_once[f],
+            )
         };
         let rows: Vec<(Vec<Term>, FaceLoad)> = (0..n)
             .into_par_iter()
@@ -374,52 +357,10 @@ impl<const D: usize> Thermal<D> {
                     if !self.active[b] || r <= 0.0 {
                         return;
                     }
-                    let (w, g) = match &self.dem_heat {
-                        Some(dem)
-                            if parts.kind[a] == Kind::Grain || parts.kind[b] == Kind::Grain =>
-                        {
-                            let sphere = |i: usize| {
-                                dem.radius[i] > 0.0
-                                    && matches!(
-                                        parts.kind[i],
-                                        Kind::Grain | Kind::Wall | Kind::Solid
-                                    )
-                            };
-                            let (ka, kb) = (parts.kind[a], parts.kind[b]);
-                            if (ka == Kind::Grain && kb == Kind::Fluid)
-                                || (ka == Kind::Fluid && kb == Kind::Grain)
-                            {
-                                // Grain in a liquid: h = Nu k_f / d over π d², Nu = 2 (Re ≪ 1),
-                                // shared among the grain's fluid neighbours.
-                                let (g, f) = if ka == Kind::Grain { (a, b) } else { (b, a) };
-                                let d = 2.0 * dem.radius[g];
-                                let sum = fluid_sum[g];
-                                if sum <= 0.0 || d <= 0.0 {
-                                    return;
-                                }
-                                let phase = self.phase(parts, f);
-                                let k_f = phase.conductivity_of(
-                                    self.temperature[f],
-                                    phase.liquid_fraction(self.enthalpy[f]),
-                                    self.molten_once[f],
-                                );
-                                let share = volume[f] * pairs.kernel.w(r) / sum;
-                                (0.0, 2.0 * std::f64::consts::PI * d * k_f * share)
-                            } else if sphere(a) && sphere(b) {
-                                // Contact spot (× k̄ in `conductance`) and gas lens.
-                                let (ra, rb) = (dem.radius[a], dem.radius[b]);
-                                let gas = if dem.gas.conductivity > 0.0 {
-                                    dem.gas.conductivity * heat::gas_factor(ra, rb, r, &dem.gas)
-                                } else {
-                                    0.0
-                                };
-                                (heat::contact_factor(ra, rb, r), gas)
-                            } else {
-                                (pair_w(a, b, r), 0.0)
-                            }
-                        }
-                        _ => (pair_w(a, b, r), 0.0),
-                    };
+                    let claimed = self.pair_paths.as_ref().and_then(|paths| {
+                        paths.pair(parts, pairs, a, b, r, volume, &prepared, &conductivity)
+                    });
+                    let (w, g) = claimed.unwrap_or_else(|| (pair_w(a, b, r), 0.0));
                     if w == 0.0 && g == 0.0 {
                         return;
                     }
@@ -450,8 +391,11 @@ impl<const D: usize> Thermal<D> {
         support: f64,
         terms: &mut Vec<Term>,
     ) {
-        if self.dem_heat.is_some() && parts.kind[a] == Kind::Grain {
-            // Grains take a face temperature through contacts with wall particles, not ghosts.
+        if self
+            .pair_paths
+            .as_ref()
+            .is_some_and(|paths| paths.skips_mirrors(parts, a))
+        {
             return;
         }
         let near: Vec<&Plane> = self

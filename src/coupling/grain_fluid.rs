@@ -25,18 +25,19 @@
 //! single spheres makes it, no Ergun/Di Felice hindrance), grains smaller than or as large as the
 //! spacing; a grain with less than 30 % of its support in fluid feels nothing.
 
+use crate::dem::{Dem, DemError, ExternalLoad};
+use crate::fluid::FluidCore;
+use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
+use rayon::prelude::*;
 
 /// Fluid load on one grain for the scene step.
 #[derive(Debug, Clone, Copy)]
 pub struct FluidLoad<const D: usize> {
-    /// Pressure force −V_g ∇p [N].
-    pub pressure: Vector<D>,
-    /// Drag coefficient β [kg/s].
-    pub beta: f64,
-    /// Shepard fluid velocity ũ [m/s].
-    pub velocity: Vector<D>,
+    /// What the grain feels: the pressure force −V_g ∇p [N], the drag coefficient β [kg/s] and
+    /// the Shepard fluid velocity ũ [m/s].
+    pub load: ExternalLoad<D>,
     /// Σ_f V_f W_gf over the fluid neighbours (the Shepard denominator, reused to spread the
     /// reaction).
     pub support_sum: f64,
@@ -106,9 +107,11 @@ pub fn load_on<const D: usize>(
     let beta =
         3.0 * std::f64::consts::PI * mu * d * (1.0 + 0.15 * re.powf(0.687)) * fraction.min(1.0);
     Some(FluidLoad {
-        pressure: -grad * volume,
-        beta,
-        velocity: u,
+        load: ExternalLoad {
+            force: -grad * volume,
+            beta,
+            velocity: u,
+        },
         support_sum: wsum,
     })
 }
@@ -131,4 +134,45 @@ pub fn spread_reaction<const D: usize>(
             acceleration[f] -= drag * (share / parts.mass[f]);
         }
     });
+}
+
+/// One DEM step of grains in a fluid, both ways: the fluid's load on every grain the DEM moves
+/// (read at the start of the step, [`load_on`]), the DEM's sub-steps under it, and the reaction
+/// of the mean drag each grain took spread over its fluid neighbours as an acceleration in
+/// `loads` (which the fluid's predictor reads). Returns the DEM's diagnostics.
+pub fn step<const D: usize>(
+    dem: &mut Dem<D>,
+    fluid: &FluidCore<D>,
+    parts: &mut Particles<D>,
+    pairs: &Pairs<D>,
+    dt: f64,
+    loads: &mut Loads<D>,
+) -> Result<serde_json::Value, DemError> {
+    let fields = FluidFields {
+        rho0: &fluid.rho0,
+        mu: &fluid.mu,
+        lattice_sum: fluid.lattice_sum,
+    };
+    let on_grains: Vec<Option<FluidLoad<D>>> = (0..parts.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|a| {
+            if dem.moves(parts, a) {
+                load_on(a, 2.0 * dem.radius[a], parts, pairs, &fields)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let external: Vec<Option<ExternalLoad<D>>> =
+        on_grains.iter().map(|l| l.map(|l| l.load)).collect();
+    let report = dem.step(parts, pairs, dt, Some(&external))?;
+    let mut reaction = vec![Vector::<D>::zeros(); parts.len()];
+    for (g, drag) in dem.drag_reactions() {
+        if let Some(load) = &on_grains[g] {
+            spread_reaction(g, drag, load, parts, pairs, &fields, &mut reaction);
+        }
+    }
+    loads.add_acceleration(&reaction);
+    Ok(report)
 }

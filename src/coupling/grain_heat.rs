@@ -12,6 +12,12 @@
 //! axis. Unequal partners (a grain on a wall particle) take the equal-sphere form at their mean
 //! radius.
 
+use crate::dem::DemSpec;
+use crate::operators::Pairs;
+use crate::particles::{Kind, Particles};
+use crate::thermal::paths::PairPaths;
+use rayon::prelude::*;
+
 /// Interstitial-gas parameters of the `[dem]` table.
 #[derive(Debug, Clone, Copy)]
 pub struct GasGap {
@@ -74,6 +80,107 @@ pub fn gas_factor(ra: f64, rb: f64, dist: f64, gas: &GasGap) -> f64 {
         total += two_pi * (u_hi * u_hi - capped_lo * capped_lo) / (2.0 * gas.min_gap);
     }
     total
+}
+
+impl GasGap {
+    /// The gas parameters of a `[dem]` table.
+    pub fn of(spec: &DemSpec) -> Self {
+        GasGap {
+            conductivity: spec.gas_conductivity,
+            lens: spec.gas_lens,
+            min_gap: spec.gas_min_gap,
+        }
+    }
+}
+
+/// Pairs with a grain conduct as the DEM's spheres do (methods.md §5.4): a grain and a grain,
+/// wall or solid particle through their contact spot, H_c = 2 k̄ a with a = √(R* δ) (Batchelor &
+/// O'Brien 1977), and through the gas lens between them ([`gas_factor`]); a grain in a liquid at
+/// Nu = 2, h = Nu k_f / d over the sphere's area π d², shared among its fluid neighbours with
+/// weights V_f W_gf / Σ V_f W_gf (the same from both sides, so the pair stays symmetric).
+#[derive(Debug, Clone)]
+pub struct GrainHeat {
+    /// The DEM's contact radius per particle (grains d/2, walls and solids Δx/2, others 0).
+    pub radius: Vec<f64>,
+    /// The gas path.
+    pub gas: GasGap,
+}
+
+impl<const D: usize> PairPaths<D> for GrainHeat {
+    /// Per grain, Σ_f V_f W_gf over its active fluid neighbours.
+    fn prepare(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        volume: &[f64],
+        active: &[bool],
+    ) -> Vec<f64> {
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|g| {
+                let mut sum = 0.0;
+                if active[g] && parts.kind[g] == Kind::Grain {
+                    pairs.for_each(g, |f, _, r| {
+                        if active[f] && parts.kind[f] == Kind::Fluid {
+                            sum += volume[f] * pairs.kernel.w(r);
+                        }
+                    });
+                }
+                sum
+            })
+            .collect()
+    }
+
+    fn pair(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        a: usize,
+        b: usize,
+        r: f64,
+        volume: &[f64],
+        fluid_sum: &[f64],
+        conductivity: &(dyn Fn(usize) -> f64 + Sync),
+    ) -> Option<(f64, f64)> {
+        let (ka, kb) = (parts.kind[a], parts.kind[b]);
+        if ka != Kind::Grain && kb != Kind::Grain {
+            return None;
+        }
+        if (ka == Kind::Grain && kb == Kind::Fluid) || (ka == Kind::Fluid && kb == Kind::Grain) {
+            // Grain in a liquid: h = Nu k_f / d over π d², Nu = 2 (Re ≪ 1).
+            let (g, f) = if ka == Kind::Grain { (a, b) } else { (b, a) };
+            let d = 2.0 * self.radius[g];
+            let sum = fluid_sum[g];
+            if sum <= 0.0 || d <= 0.0 {
+                return Some((0.0, 0.0));
+            }
+            let share = volume[f] * pairs.kernel.w(r) / sum;
+            return Some((
+                0.0,
+                2.0 * std::f64::consts::PI * d * conductivity(f) * share,
+            ));
+        }
+        let sphere = |i: usize| {
+            self.radius[i] > 0.0 && matches!(parts.kind[i], Kind::Grain | Kind::Wall | Kind::Solid)
+        };
+        if !(sphere(a) && sphere(b)) {
+            return None;
+        }
+        // Contact spot (× k̄ in the thermal conductance) and gas lens.
+        let (ra, rb) = (self.radius[a], self.radius[b]);
+        let gas = if self.gas.conductivity > 0.0 {
+            self.gas.conductivity * gas_factor(ra, rb, r, &self.gas)
+        } else {
+            0.0
+        };
+        Some((contact_factor(ra, rb, r), gas))
+    }
+
+    /// Grains take a face temperature through contacts with wall particles, not ghosts.
+    fn skips_mirrors(&self, parts: &Particles<D>, a: usize) -> bool {
+        parts.kind[a] == Kind::Grain
+    }
 }
 
 #[cfg(test)]
