@@ -10,9 +10,12 @@
 //! count). The run ends once the grains have come to rest (kinetic energy per grain below 1e-4
 //! m g d, after the column has fallen) or at the scene's `t_end`.
 
+use super::{StudyError, create_dir, project_path, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::particles::Kind;
 use crate::scene::{Scene, SceneError, Shape};
 use crate::sim::{SimError, Simulation};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -235,6 +238,116 @@ pub fn csv(rows: &[(usize, CollapseRow)]) -> String {
         ));
     }
     s
+}
+
+/// `isph validate column-collapse`: the runout series (`scene`, or `cases/column_collapse_2d.toml`)
+/// at each aspect ratio, `realisations` each, `out/collapse.csv`, `out/collapse.png` against Lube
+/// et al. 2005, and the table; `log` receives a line per aspect ratio.
+pub fn study(
+    scene: Option<PathBuf>,
+    aspects: &[f64],
+    realisations: usize,
+    set: &[String],
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    let scene_path = scene.unwrap_or_else(|| project_path("cases/column_collapse_2d.toml"));
+    let base = Scene::load(&scene_path, set)?;
+    if base.dim != 2 {
+        return Err(StudyError::Study(
+            "the column collapse is a 2-D scene".to_string(),
+        ));
+    }
+    let aspects: Vec<f64> = if aspects.is_empty() {
+        vec![0.5, 1.0, 2.0, 4.0, 6.0]
+    } else {
+        aspects.to_vec()
+    };
+    create_dir(out)?;
+    if !((1..=9).contains(&realisations)) {
+        return Err(StudyError::Study(
+            "--realisations must be 1 to 9 (their initial jitters are 0.5 ± 0.1 steps)".to_string(),
+        ));
+    }
+    let mut series_rows = Vec::new();
+    for &a in &aspects {
+        log(&format!(
+            "column collapse at a = {a}, {realisations} realisation(s) ..."
+        ));
+        series_rows.push(run_realisations(&base, a, realisations, stop)?);
+    }
+    let flat: Vec<(usize, CollapseRow)> = series_rows
+        .iter()
+        .flat_map(|rs| rs.iter().cloned().enumerate())
+        .collect();
+    write(&out.join("collapse.csv"), &csv(&flat))?;
+    let a_max = aspects.iter().copied().fold(1.0, f64::max);
+    let law = |lo: f64, hi: f64| -> Vec<(f64, f64)> {
+        (0..=40)
+            .map(|k| lo * (hi / lo).powf(k as f64 / 40.0))
+            .filter_map(|a| lube_runout(a).map(|r| (a, r)))
+            .collect()
+    };
+    let series = vec![
+        Series {
+            name: "Lube et al. 2005: 1.2 a".into(),
+            points: law(0.2, 1.8),
+            style: Style::Line,
+        },
+        Series {
+            name: "Lube et al. 2005: 1.9 a^2/3".into(),
+            points: law(2.8, a_max.max(3.0)),
+            style: Style::Line,
+        },
+        Series {
+            name: "isph (DEM discs), each realisation".into(),
+            points: flat
+                .iter()
+                .map(|(_, r)| (r.aspect, r.normalised_runout()))
+                .collect(),
+            style: Style::Points,
+        },
+    ];
+    let png = out.join("collapse.png");
+    line_plot(
+        &png,
+        "Granular column collapse, 2-D",
+        "a = H / L_i",
+        "(L_f - L_i) / L_i",
+        &series,
+        Scale::LogLog,
+    )
+    .map_err(StudyError::Study)?;
+    table_line!(
+        table,
+        "| a | grains | (L_f − L_i)/L_i mean ± s.d. ({realisations} runs) | Lube 2005 | ratio | H_f/L_i | all at rest | wall [s] |"
+    );
+    table_line!(table, "|---|---|---|---|---|---|---|---|");
+    for rows in &series_rows {
+        let r = &rows[0];
+        let (mean, sd) = runout_statistics(rows);
+        let lube = lube_runout(r.aspect);
+        table_line!(
+            table,
+            "| {} | {} | {mean:.2} ± {sd:.2} | {} | {} | {:.2} | {} | {:.1} |",
+            r.aspect,
+            r.grains,
+            lube.map_or("—".into(), |v| format!("{v:.2}")),
+            lube.map_or("—".into(), |v| format!("{:.2}", mean / v)),
+            rows.iter().map(|r| r.height_ratio).sum::<f64>() / rows.len() as f64,
+            rows.iter().all(|r| r.settled),
+            rows.iter().map(|r| r.wall_s).sum::<f64>()
+        );
+    }
+    table_line!(
+        table,
+        "csv: {}, plot: {}",
+        out.join("collapse.csv").display(),
+        png.display()
+    );
+    Ok(table)
 }
 
 #[cfg(test)]

@@ -10,6 +10,8 @@
 //! and any option may instead be `key=value` for a `[fluid]` key (`wcsph:density_diffusion=0.05`).
 
 use super::accuracy::{Accuracy, Measured};
+use super::{StudyError, create_dir, project_path, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::scene::{Scene, SceneError};
 use crate::sim::{SimError, Simulation};
 use std::path::Path;
@@ -225,6 +227,89 @@ pub fn markdown(rows: &[CompareRow]) -> String {
         ));
     }
     s
+}
+
+/// `isph compare`: runs `base` with each scheme at each dx (the scene's own if `dxs` is empty),
+/// writes `out/compare.csv` and `out/compare.png` (the reference metric against wall time) and
+/// returns the table; `log` receives a line per run.
+pub fn study(
+    base: &Scene,
+    schemes: &[String],
+    dxs: &[f64],
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    if base.fluid.is_none() {
+        return Err(StudyError::Study(format!(
+            "scene {} has no [fluid] table: nothing to compare",
+            base.name.as_deref().unwrap_or("scene")
+        )));
+    }
+    for s in schemes {
+        scheme_overrides(s)?;
+    }
+    create_dir(out)?;
+    let dxs: Vec<f64> = if dxs.is_empty() {
+        vec![base.dx]
+    } else {
+        dxs.to_vec()
+    };
+    let validation = project_path("validation");
+    let mut rows = Vec::new();
+    for &dx in &dxs {
+        let mut scene = base.clone();
+        scene.dx = dx;
+        scene.validate()?;
+        for s in schemes {
+            log(&format!("{s} at dx = {dx:.4e} m ..."));
+            let row = crate::with_dimension!(scene.dim, run_scheme(&scene, s, &validation, stop))?;
+            if let Some(why) = &row.stopped {
+                log(&format!("  stopped early: {why}"));
+            }
+            rows.push(row);
+        }
+    }
+    write(&out.join("compare.csv"), &csv(&rows))?;
+    table_cell!(table, "{}", markdown(&rows));
+    let series: Vec<Series> = rows
+        .iter()
+        .filter_map(|r| {
+            let m = r.accuracy.as_ref()?;
+            (m.value.is_finite() && m.value > 0.0).then(|| Series {
+                name: format!("{} (dx {:.3e})", r.scheme, r.dx),
+                points: vec![(r.wall_s, m.value)],
+                style: Style::Points,
+            })
+        })
+        .collect();
+    if let Some(metric) = rows
+        .iter()
+        .find_map(|r| r.accuracy.as_ref().map(|m| m.metric))
+    {
+        let png = out.join("compare.png");
+        line_plot(
+            &png,
+            &format!(
+                "{}: accuracy against cost",
+                base.name.as_deref().unwrap_or("scene")
+            ),
+            "wall time [s]",
+            metric,
+            &series,
+            Scale::LogLog,
+        )
+        .map_err(StudyError::Study)?;
+        table_line!(table, "plot: {}", png.display());
+    } else {
+        table_line!(
+            table,
+            "(the scene has no [reference]: no accuracy column, no plot)"
+        );
+    }
+    table_line!(table, "table: {}", out.join("compare.csv").display());
+    Ok(table)
 }
 
 #[cfg(test)]

@@ -4,6 +4,8 @@
 //! ln e against ln Δx over all of them.
 
 use super::compare::{self, CompareRow};
+use super::{StudyError, create_dir, project_path, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::scene::{Scene, SceneError};
 use crate::sim::SimError;
 use std::path::Path;
@@ -176,4 +178,78 @@ pub fn markdown(rows: &[ConvergeRow]) -> String {
         fitted_order(rows)
     ));
     s
+}
+
+/// `isph converge`: runs `base` at each dx, writes `out/converge.csv` and `out/converge.png`
+/// (log–log, with order-1 and order-2 guides) and returns the table; `log` receives a line per run.
+pub fn study(
+    base: &Scene,
+    dxs: &[f64],
+    dt_exponent: f64,
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    create_dir(out)?;
+    let validation = project_path("validation");
+    let report = |r: &ConvergeRow| {
+        log(&format!(
+            "dx = {:.4e} m: error {:.4e}, {} particles, {} steps, {:.2} s",
+            r.dx,
+            r.error(),
+            r.particles,
+            r.run.steps,
+            r.run.wall_s
+        ))
+    };
+    let rows = match base.dim {
+        2 => run::<2>(base, dxs, dt_exponent, &validation, stop, report)?,
+        _ => run::<3>(base, dxs, dt_exponent, &validation, stop, report)?,
+    };
+    write(&out.join("converge.csv"), &csv(&rows))?;
+    table_cell!(table, "{}", markdown(&rows));
+    let metric = rows
+        .iter()
+        .find_map(|r| r.run.accuracy.as_ref().map(|m| m.metric))
+        .unwrap_or("error");
+    let measured: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.error().is_finite() && r.error() > 0.0)
+        .map(|r| (r.dx, r.error()))
+        .collect();
+    let mut series = vec![Series {
+        name: format!(
+            "{} (fitted order {:.2})",
+            base.name.as_deref().unwrap_or("run"),
+            fitted_order(&rows)
+        ),
+        points: measured.clone(),
+        style: Style::Line,
+    }];
+    if let (Some(&(dx0, e0)), true) = (measured.first(), measured.len() > 1) {
+        for (p, name) in [(1.0, "order 1"), (2.0, "order 2")] {
+            series.push(Series {
+                name: name.to_string(),
+                points: measured
+                    .iter()
+                    .map(|&(dx, _)| (dx, e0 * (dx / dx0).powf(p)))
+                    .collect(),
+                style: Style::Points,
+            });
+        }
+    }
+    let png = out.join("converge.png");
+    line_plot(
+        &png,
+        &format!("{}: convergence", base.name.as_deref().unwrap_or("scene")),
+        "dx [m]",
+        metric,
+        &series,
+        Scale::LogLog,
+    )
+    .map_err(StudyError::Study)?;
+    table_line!(table, "plot: {}", png.display());
+    table_line!(table, "table: {}", out.join("converge.csv").display());
+    Ok(table)
 }

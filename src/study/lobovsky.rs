@@ -14,10 +14,13 @@
 //!   density: the rest volumes are proportional to the masses).
 
 use super::reference::{self, Reference};
+use super::{StudyError, create_dir, project_path, schemes_or_all, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::particles::{Kind, Vector};
 use crate::scene::{Scene, SceneError, Shape};
 use crate::sim::{SimError, Simulation};
 use std::path::Path;
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -235,4 +238,164 @@ fn sensor_pressure(sim: &Simulation<2>, wall_x: f64, y: f64) -> f64 {
         }
     }
     sum / POINTS as f64
+}
+
+/// `isph validate lobovsky`: the dam break of Lobovsky et al. 2014 (`scene`, or
+/// `cases/dam_break_lobovsky_2d.toml`) under each scheme; `out/lobovsky_SCHEME.csv`, the level and
+/// pressure plots, and the table of level RMS and first-impact peaks; `log` receives a line per run.
+pub fn study(
+    scene: Option<PathBuf>,
+    schemes: &[String],
+    set: &[String],
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    let scene_path = scene.unwrap_or_else(|| project_path("cases/dam_break_lobovsky_2d.toml"));
+    let (level_refs, pressure_refs) =
+        references(&project_path("validation/lobovsky2014")).map_err(StudyError::Study)?;
+    create_dir(out)?;
+    let mut runs = Vec::new();
+    for scheme in schemes_or_all(schemes) {
+        let mut overrides = set.to_vec();
+        overrides.extend(super::compare::scheme_overrides(&scheme)?);
+        let scene = Scene::load(&scene_path, &overrides)?;
+        if scene.dim != 2 {
+            return Err(StudyError::Study("the Lobovsky case is 2-D".to_string()));
+        }
+        log(&format!("lobovsky: {scheme} ..."));
+        let run = lobovsky(scene, stop)?;
+        let tag = run.scheme.replace([':', '='], "_");
+        let mut csv = String::from("t_sqrt_g_over_H");
+        for (n, _) in LEVEL_PROBES {
+            csv.push_str(&format!(",{n}_h_over_H"));
+        }
+        for (n, _) in PRESSURE_SENSORS {
+            csv.push_str(&format!(",{n}_p_over_rho_g_H"));
+        }
+        csv.push('\n');
+        for k in 0..run.levels[0].len() {
+            csv.push_str(&format!("{:.6}", run.levels[0][k].0));
+            for l in &run.levels {
+                csv.push_str(&format!(",{:.6}", l[k].1));
+            }
+            for p in &run.pressures {
+                csv.push_str(&format!(",{:.6}", p[k].1));
+            }
+            csv.push('\n');
+        }
+        write(&out.join(format!("lobovsky_{tag}.csv")), &csv)?;
+        runs.push(run);
+    }
+    let plot = |file: String,
+                title: String,
+                y: &str,
+                refs: &[Reference],
+                sims: Vec<(String, Vec<(f64, f64)>)>|
+     -> Result<(), StudyError> {
+        let mut series: Vec<Series> = refs
+            .iter()
+            .map(|r| Series {
+                name: format!("Lobovsky et al. 2014 ({})", r.name),
+                points: r.points.iter().copied().filter(|p| p.0 <= 8.0).collect(),
+                style: Style::Points,
+            })
+            .collect();
+        series.extend(sims.into_iter().map(|(name, points)| Series {
+            name,
+            points,
+            style: Style::Line,
+        }));
+        line_plot(
+            &out.join(file),
+            &title,
+            "t (g/H)^1/2",
+            y,
+            &series,
+            Scale::Linear,
+        )
+        .map_err(StudyError::Study)
+    };
+    for (k, m) in level_refs.iter().enumerate() {
+        let sims = runs
+            .iter()
+            .map(|r| (r.scheme.clone(), r.levels[k].clone()))
+            .collect();
+        plot(
+            format!("level_{}.png", m.name),
+            format!("Water level at {}", m.name),
+            "h / H",
+            &m.references,
+            sims,
+        )?;
+    }
+    for (k, m) in pressure_refs.iter().enumerate() {
+        let sims = runs
+            .iter()
+            .map(|r| (r.scheme.clone(), r.pressures[k].clone()))
+            .collect();
+        plot(
+            format!("pressure_{}.png", m.name),
+            format!(
+                "Wall pressure at {} ({} mm)",
+                m.name,
+                PRESSURE_SENSORS[k].1 * 1e3
+            ),
+            "p / (rho g H)",
+            &m.references,
+            sims,
+        )?;
+    }
+    table_cell!(table, "| scheme | steps | wall [s] |");
+    for m in &level_refs {
+        table_cell!(table, " RMS h/H {} |", m.name);
+    }
+    for m in &pressure_refs {
+        table_cell!(table, " first peak {} (t*) |", m.name);
+    }
+    table_line!(table, "");
+    table_line!(
+        table,
+        "|---|---|---|{}",
+        "---|".repeat(level_refs.len() + pressure_refs.len())
+    );
+    let show =
+        |p: Option<(f64, f64)>| p.map_or("—".to_string(), |(t, v)| format!("{v:.2} ({t:.2})"));
+    table_cell!(table, "| Lobovsky et al. 2014 | | |");
+    for _ in &level_refs {
+        table_cell!(table, " |");
+    }
+    for m in &pressure_refs {
+        table_cell!(
+            table,
+            " {} |",
+            show(peak(&m.references[0].points, FIRST_IMPACT_BEFORE))
+        );
+    }
+    table_line!(table, "");
+    for r in &runs {
+        table_cell!(table, "| {} | {} | {:.1} |", r.scheme, r.steps, r.wall_s);
+        for (k, m) in level_refs.iter().enumerate() {
+            let rms: Vec<String> = m
+                .references
+                .iter()
+                .map(|f| format!("{:.3}", level_rms(&r.levels[k], f, 8.0)))
+                .collect();
+            table_cell!(table, " {} |", rms.join(" / "));
+        }
+        for p in &r.pressures {
+            table_cell!(table, " {} |", show(peak(p, FIRST_IMPACT_BEFORE)));
+        }
+        table_line!(
+            table,
+            "{}",
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    table_line!(table, "files: {}", out.display());
+    Ok(table)
 }

@@ -1,6 +1,6 @@
 //! Studies: validation against reference data, scheme comparisons (cost against accuracy). Each
-//! study runs scenes through the library and returns numbers; the CLI prints them and writes the
-//! CSV and PNG files.
+//! study runs scenes through the library, writes its CSV and PNG files and returns its table as
+//! markdown; the CLI only parses arguments and prints what a study returns.
 
 pub mod accuracy;
 pub mod collapse;
@@ -12,8 +12,69 @@ pub mod reference;
 pub mod still_water;
 pub mod validate;
 
-use crate::sim::Simulation;
+use crate::scene::SceneError;
+use crate::sim::{SimError, Simulation};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Why a study could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A run could not be set up or failed in a way the study cannot report as a row.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A file could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// Underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Reference data, a plot or an argument of the study.
+    #[error("{0}")]
+    Study(String),
+}
+
+/// Creates the output directory `dir`.
+pub fn create_dir(dir: &Path) -> Result<(), StudyError> {
+    std::fs::create_dir_all(dir).map_err(|source| StudyError::Io {
+        path: dir.display().to_string(),
+        source,
+    })
+}
+
+/// Writes `text` to `path`.
+pub fn write(path: &Path, text: &str) -> Result<(), StudyError> {
+    std::fs::write(path, text).map_err(|source| StudyError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// A file of the project (`cases/…`, `validation/…`): relative to the working directory if it is
+/// there, else to the source tree the binary was built from.
+pub fn project_path(rel: &str) -> PathBuf {
+    let here = PathBuf::from(rel);
+    if here.exists() {
+        here
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+    }
+}
+
+/// The schemes a study runs: the given ones, or all three.
+pub fn schemes_or_all(schemes: &[String]) -> Vec<String> {
+    if schemes.is_empty() {
+        ["ppe", "homogenise", "wcsph"].map(String::from).to_vec()
+    } else {
+        schemes.to_vec()
+    }
+}
 
 /// Steps `sim` to its `t_end`, calling `after` after every step; returns why the run stopped
 /// early (a stop rule's message, or `interrupted` when `stop` is set), `None` when it completed.

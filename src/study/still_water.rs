@@ -9,9 +9,12 @@
 //! Δx/2 of a wall particle.
 
 use super::accuracy::Accuracy;
+use super::{StudyError, create_dir, project_path, schemes_or_all, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::sim::{SimError, Simulation};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -140,4 +143,113 @@ fn smallest_wall_gap<const D: usize>(sim: &Simulation<D>) -> f64 {
         }
     }
     gap
+}
+
+/// `isph validate still-water`: tanks at rest (`scene`, or `cases/tank_2d.toml` and
+/// `cases/tank_3d.toml`) under each scheme to `t_end`, `out/still_water.csv`, `out/still_water.png`
+/// and the table; `log` receives a line per run.
+pub fn study(
+    scene: Option<PathBuf>,
+    schemes: &[String],
+    t_end: f64,
+    set: &[String],
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    let scenes = match scene {
+        Some(s) => vec![s],
+        None => vec![
+            project_path("cases/tank_2d.toml"),
+            project_path("cases/tank_3d.toml"),
+        ],
+    };
+    let schemes = schemes_or_all(schemes);
+    create_dir(out)?;
+    let mut csv = String::from(
+        "scene,scheme,t,kinetic_energy,vmax_over_sqrt_gH,floor_error,wall_gap_over_dx\n",
+    );
+    let mut series = Vec::new();
+    let mut rows: Vec<(String, StillWaterRun)> = Vec::new();
+    for path in &scenes {
+        for scheme in &schemes {
+            let mut overrides = set.to_vec();
+            overrides.push(format!("time.t_end={t_end}"));
+            overrides.extend(super::compare::scheme_overrides(scheme)?);
+            let scene = Scene::load(path, &overrides)?;
+            let name = scene
+                .name
+                .clone()
+                .unwrap_or_else(|| path.display().to_string());
+            log(&format!("still water: {name}, {scheme}, {t_end} s ..."));
+            let interval = (t_end / 400.0).max(scene.time.output_interval.min(0.05));
+            let run = crate::with_dimension!(scene.dim, still_water(scene, interval, stop))?;
+            for s in &run.samples {
+                csv.push_str(&format!(
+                    "{name},{},{:.6},{:.6e},{:.6e},{:.6e},{:.4}\n",
+                    run.scheme, s.t, s.kinetic_energy, s.speed_ratio, s.floor_error, s.wall_gap
+                ));
+            }
+            series.push(Series {
+                name: format!("{name} {}", run.scheme),
+                points: run
+                    .samples
+                    .iter()
+                    .map(|s| (s.t, s.speed_ratio.max(1e-12).log10()))
+                    .collect(),
+                style: Style::Line,
+            });
+            rows.push((name, run));
+        }
+    }
+    write(&out.join("still_water.csv"), &csv)?;
+    let png = out.join("still_water.png");
+    line_plot(
+        &png,
+        "Still water: largest speed",
+        "t [s]",
+        "log10(v_max / (gH)^1/2)",
+        &series,
+        Scale::Linear,
+    )
+    .map_err(StudyError::Study)?;
+    table_line!(
+        table,
+        "| scene | scheme | fluid particles | t reached [s] | steps | wall [s] | v_max/√(gH) at end | peak | KE at end [J] | floor error at end | smallest wall gap / Δx |"
+    );
+    table_line!(table, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, r) in &rows {
+        let last = r.last();
+        let gap = r
+            .samples
+            .iter()
+            .map(|s| s.wall_gap)
+            .fold(f64::INFINITY, f64::min);
+        table_line!(
+            table,
+            "| {name} | {} | {} | {:.3} | {} | {:.1} | {:.2e} | {:.2e} | {:.3e} | {:+.3} % | {:.3} |{}",
+            r.scheme,
+            r.fluid_particles,
+            last.t,
+            r.steps,
+            r.wall_s,
+            last.speed_ratio,
+            r.peak_speed_ratio,
+            last.kinetic_energy,
+            100.0 * last.floor_error,
+            gap,
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    table_line!(
+        table,
+        "csv: {}, plot: {}",
+        out.join("still_water.csv").display(),
+        png.display()
+    );
+    Ok(table)
 }

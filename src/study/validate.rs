@@ -4,10 +4,13 @@
 //! x_front is the front of the bulk along the floor ([`front`]).
 
 use super::reference::{self, Reference};
+use super::{StudyError, create_dir, project_path, write};
+use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::sim::{SimError, Simulation};
 use std::path::Path;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -153,4 +156,114 @@ pub fn martin_moyce_references(dir: &Path) -> Result<Vec<Reference>, String> {
     .iter()
     .map(|f| reference::read(&dir.join(f)))
     .collect()
+}
+
+/// `isph validate dam-break`: runs the dam break (`scene`, or `cases/dam_break_2d.toml`) at each
+/// dx (default: the scene's, half and a quarter), writes `out/front*.csv` and `out/front.png`
+/// against Martin & Moyce and returns the table of RMS differences against both references and
+/// between successive resolutions; `log` receives a line per run.
+pub fn study(
+    case: &str,
+    scene: Option<PathBuf>,
+    dxs: &[f64],
+    set: &[String],
+    out: &Path,
+    stop: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<String, StudyError> {
+    let mut table = String::new();
+    if case != "dam-break" {
+        return Err(StudyError::Study(
+            "unknown validation case {case}".to_string(),
+        ));
+    }
+    let scene_path = scene.unwrap_or_else(|| project_path("cases/dam_break_2d.toml"));
+    let base = Scene::load(&scene_path, set)?;
+    let refs = martin_moyce_references(&project_path("validation")).map_err(StudyError::Study)?;
+    let dxs: Vec<f64> = if dxs.is_empty() {
+        vec![base.dx, base.dx / 2.0, base.dx / 4.0]
+    } else {
+        dxs.to_vec()
+    };
+    create_dir(out)?;
+    let mut series: Vec<Series> = refs
+        .iter()
+        .map(|r| Series {
+            name: format!("Martin & Moyce 1952 ({})", r.name),
+            points: r.points.iter().copied().filter(|p| p.0 <= 3.5).collect(),
+            style: Style::Points,
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for (k, &dx) in dxs.iter().enumerate() {
+        let mut scene = base.clone();
+        scene.dx = dx;
+        scene.validate()?;
+        log(&format!("dam break at dx = {dx:.4e} m ..."));
+        let run = dam_break(scene, &refs, 3.2, stop)?;
+        let mut csv = String::from("T,Z\n");
+        for (t, z) in run.front.iter().filter(|p| p.0 <= 3.0 + 1e-9) {
+            csv.push_str(&format!("{t:.6},{z:.6}\n"));
+        }
+        let name = if k == 0 {
+            "front.csv".to_string()
+        } else {
+            format!("front_dx{dx:.4e}.csv")
+        };
+        write(&out.join(&name), &csv)?;
+        series.push(Series {
+            name: format!(
+                "isph dx = {:.3} mm ({} particles)",
+                dx * 1e3,
+                run.fluid_particles
+            ),
+            points: run.front.clone(),
+            style: Style::Line,
+        });
+        rows.push((name, run));
+    }
+    let png = out.join("front.png");
+    line_plot(
+        &png,
+        "Dam break front, n² = 2",
+        "T = t (2g/a)^1/2",
+        "Z = x_front / a",
+        &series,
+        Scale::Linear,
+    )
+    .map_err(StudyError::Study)?;
+    table_line!(
+        table,
+        "| dx [m] | fluid particles | steps | wall [s] | RMS ΔZ (T ≤ 3) vs {} | vs {} | vs the previous dx | file |",
+        refs[0].name,
+        refs[1].name
+    );
+    table_line!(table, "|---|---|---|---|---|---|---|---|");
+    for (k, (name, r)) in rows.iter().enumerate() {
+        // The coarser run's front at the finer run's steps (both tracked after every step).
+        let successive = if k == 0 {
+            "—".to_string()
+        } else {
+            let (d, _) = reference::rms_difference(&rows[k - 1].1.front, &r.front, 3.0);
+            format!("{d:.3}")
+        };
+        table_line!(
+            table,
+            "| {:.4e} | {} | {} | {:.1} | {:.3} ({} pts) | {:.3} ({} pts) | {successive} | {name}{} |",
+            r.dx,
+            r.fluid_particles,
+            r.steps,
+            r.wall_s,
+            r.rms[0].1,
+            r.rms[0].2,
+            r.rms[1].1,
+            r.rms[1].2,
+            r.stopped
+                .as_ref()
+                .map(|s| format!(" — stopped early: {s}"))
+                .unwrap_or_default()
+        );
+    }
+    table_line!(table, "plot: {}", png.display());
+    Ok(table)
 }

@@ -1,5 +1,7 @@
 //! Benchmarks behind `isph bench`: each reports its baseline measured in the same run.
 
+pub mod tables;
+
 use crate::kernel::{Kernel, KernelKind};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::Vector;
