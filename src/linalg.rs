@@ -1,9 +1,10 @@
 //! The choice of sparse linear solver, shared by every module that assembles a system (the
 //! pressure Poisson equation, the implicit thermal step); the solvers themselves are in the
-//! `isph-solvers` crate.
+//! `isph-solvers` crate; and the assembly step both share, rows of (column, value) → CSR.
 
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use serde::{Deserialize, Serialize};
+use sprs::CsMat;
 
 /// Sparse linear solver of a symmetric positive-definite system (the PPE, the implicit thermal step).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -30,6 +31,65 @@ impl SolverKind {
             SolverKind::Cholesky => Box::new(Cholesky::new()),
             SolverKind::PcgJacobi => pcg(Preconditioner::Jacobi),
             SolverKind::PcgIc0 => pcg(Preconditioner::Ic0),
+        }
+    }
+}
+
+/// Sorts a row's entries by column and adds up entries of the same column (a pair and a mirror
+/// ghost of the same particle).
+pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
+    entries.sort_unstable_by_key(|e| e.0);
+    let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
+    for (j, v) in entries {
+        match merged.last_mut() {
+            Some(last) if last.0 == j => last.1 += v,
+            _ => merged.push((j, v)),
+        }
+    }
+    merged
+}
+
+/// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an
+/// identity row (an unknown pinned to a fixed value).
+pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> CsMat<f64> {
+    let m = rows.len();
+    let mut indptr = Vec::with_capacity(m + 1);
+    let mut indices = Vec::new();
+    let mut data = Vec::new();
+    indptr.push(0);
+    for (i, entries) in rows.enumerate() {
+        if entries.is_empty() {
+            indices.push(i);
+            data.push(1.0);
+        }
+        for (j, v) in entries {
+            indices.push(j);
+            data.push(v);
+        }
+        indptr.push(indices.len());
+    }
+    CsMat::new((m, m), indptr, indices, data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_become_the_matrix_they_describe() {
+        // [[2, -1, 0], [0, 1, 0] (pinned), [-1, 0, 3]] with a duplicate (2, 0) entry merged.
+        let rows = vec![
+            merge_row(vec![(1, -1.0), (0, 2.0)]),
+            vec![],
+            merge_row(vec![(2, 3.0), (0, -0.5), (0, -0.5)]),
+        ];
+        let a = csr_from_rows(rows.into_iter());
+        let dense = a.to_dense();
+        let expected = [[2.0, -1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 3.0]];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(dense[[i, j]], expected[i][j], "entry ({i}, {j})");
+            }
         }
     }
 }

@@ -147,3 +147,25 @@ fn the_cycle_search_finds_a_planted_circle() {
     graph.get_mut("c").map(|s| s.remove("a"));
     assert_eq!(find_cycle(&graph), None);
 }
+
+/// Longest source file the module contract allows: past this a file holds more than one concept.
+const MAX_LINES: usize = 600;
+
+#[test]
+fn no_source_file_is_longer_than_the_contract_allows() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).ok()?.lines().count();
+            (lines > MAX_LINES).then(|| format!("{} ({lines} lines)", f.display()))
+        })
+        .collect();
+    assert!(
+        long.is_empty(),
+        "files over {MAX_LINES} lines: {}",
+        long.join(", ")
+    );
+}

@@ -29,6 +29,7 @@
 //! - walls push and never pull; next to the surface the density-error term sees the summation density
 //!   completed by the same ghosts ([`ppe`]), so the surface rows keep their spacing.
 
+mod gradient;
 pub mod homogenise;
 pub mod ppe;
 pub mod projection;
@@ -39,6 +40,7 @@ pub mod surface;
 mod walls;
 pub mod wcsph;
 
+pub(crate) use gradient::divergence;
 pub use scheme::PressureScheme;
 pub use spec::{FluidSpec, GradientKind, SchemeKind, ShiftingVelocity, SolverKind, SourceKind};
 
@@ -443,73 +445,6 @@ impl<const D: usize> FluidCore<D> {
         }
     }
 
-    /// −(1/ρ0) ∇p in the kernel-corrected difference form −(1/ρ0) C_a Σ_b V_b (p_b − p_a) ∇_a W_ab
-    /// (Bonet & Lok 1999): exact for linear p, so still water stays still at walls and at the free
-    /// surface; Lind et al. (2012) pair it with shifting, which keeps particles from clumping. Walls
-    /// push and never pull: a wall enters with no less than the hydrostatic extrapolation from the
-    /// fluid particle, max(p_w, p_a + ρ0 g·(x_w − x_a)) — equal to p_w in equilibrium, but a fluid
-    /// particle whose pressure spikes is not drawn into the wall.
-    pub(crate) fn corrected_pressure_acceleration(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        volume: &[f64],
-        correction: &[Correction<D>],
-        p: &[f64],
-    ) -> Vec<Vector<D>> {
-        (0..parts.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if parts.kind[a] != Kind::Fluid {
-                    return Vector::<D>::zeros();
-                }
-                let mut g = Vector::<D>::zeros();
-                pairs.for_each(a, |b, r_ab, r| {
-                    if in_fluid_problem(parts, b) {
-                        let pb = if parts.kind[b].is_boundary() {
-                            p[b].max(p[a] - self.rho0[a] * self.gravity.dot(&r_ab))
-                        } else {
-                            p[b]
-                        };
-                        g += pairs.kernel.grad(&r_ab, r) * (volume[b] * (pb - p[a]));
-                    }
-                });
-                -(correction[a] * g) / self.rho0[a]
-            })
-            .collect()
-    }
-
-    /// −(1/ρ) ∇p in the symmetric form ρ_a Σ_b m_b (p_a/ρ_a² + p_b/ρ_b²) ∇_a W_ab (Monaghan 1992,
-    /// eq. 3.3), divided by the lattice gradient factor, over fluid and boundary neighbours with
-    /// densities `rho`: momentum-conserving and repulsive under positive pressure.
-    fn symmetric_pressure_acceleration(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        p: &[f64],
-        rho: &[f64],
-    ) -> Vec<Vector<D>> {
-        (0..parts.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if parts.kind[a] != Kind::Fluid {
-                    return Vector::<D>::zeros();
-                }
-                let pa = p[a] / (rho[a] * rho[a]);
-                let mut g = Vector::<D>::zeros();
-                pairs.for_each(a, |b, r_ab, r| {
-                    if in_fluid_problem(parts, b) {
-                        let pb = p[b] / (rho[b] * rho[b]);
-                        g += pairs.kernel.grad(&r_ab, r) * (parts.mass[b] * (pa + pb));
-                    }
-                });
-                -g / self.gradient_factor
-            })
-            .collect()
-    }
-
     /// The end of every scheme's step: wall contact, positions, shifting, the velocity bound and the
     /// diagnostics all schemes report: density error max(|ρ/ρ0 − 1|) and mean over fluid particles
     /// away from the free surface (ρ of the start of the step), ∇·u of the new velocity (corrected
@@ -623,39 +558,4 @@ pub(crate) fn kick<const D: usize>(
 /// Fluid particles and the boundaries (walls, solids) that bound them.
 pub(crate) fn in_fluid_problem<const D: usize>(parts: &Particles<D>, b: usize) -> bool {
     parts.kind[b] == Kind::Fluid || parts.kind[b].is_boundary()
-}
-
-/// ∇·u_a = Σ_b V_b (u_b − u_a)·∇_a W_ab over fluid and wall neighbours (walls at rest).
-/// With the kernel-gradient correction `c` of each particle, or (None) divided by the lattice
-/// gradient factor `factor`.
-pub(crate) fn divergence<const D: usize>(
-    parts: &Particles<D>,
-    pairs: &Pairs<D>,
-    volume: &[f64],
-    u: &[Vector<D>],
-    c: Option<&[Correction<D>]>,
-    factor: f64,
-) -> Vec<f64> {
-    (0..parts.len())
-        .into_par_iter()
-        .with_min_len(512)
-        .map(|a| {
-            if parts.kind[a] != Kind::Fluid {
-                return 0.0;
-            }
-            let mut s = 0.0;
-            pairs.for_each(a, |b, r_ab, r| {
-                let kb = parts.kind[b];
-                if kb == Kind::Fluid || kb.is_boundary() {
-                    let g = pairs.kernel.grad(&r_ab, r);
-                    let g = match c {
-                        Some(c) => c[a] * g,
-                        None => g / factor,
-                    };
-                    s += volume[b] * (u[b] - u[a]).dot(&g);
-                }
-            });
-            s
-        })
-        .collect()
 }

@@ -158,7 +158,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 wall_rhs += k_ab * inp.rho0[a] * inp.gravity.dot(&r_ab);
             });
             entries.push((ia, diag));
-            entries.sort_unstable_by_key(|e| e.0);
+            let entries = crate::linalg::merge_row(entries);
             let rhs = if parts.kind[a] == Kind::Fluid {
                 // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Next to a free
                 // surface the summation density is completed by the ghosts of the row's surface
@@ -200,26 +200,8 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             (entries, rhs)
         })
         .collect();
-    let mut indptr = Vec::with_capacity(particle_of.len() + 1);
-    let mut indices = Vec::new();
-    let mut data = Vec::new();
-    let mut b = Vec::with_capacity(particle_of.len());
-    indptr.push(0);
-    for (i, (entries, rhs)) in rows.into_iter().enumerate() {
-        if entries.is_empty() {
-            indices.push(i);
-            data.push(1.0);
-        } else {
-            for (j, v) in entries {
-                indices.push(j);
-                data.push(v);
-            }
-        }
-        indptr.push(indices.len());
-        b.push(rhs);
-    }
-    let m = particle_of.len();
-    let a = CsMat::new((m, m), indptr, indices, data);
+    let (rows, b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
+    let a = crate::linalg::csr_from_rows(rows.into_iter());
     PpeSystem {
         a,
         b,

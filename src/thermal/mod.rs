@@ -57,6 +57,7 @@ pub mod analytic;
 pub mod enthalpy;
 pub mod paths;
 pub mod spec;
+mod terms;
 
 pub use spec::ThermalSpec;
 
@@ -71,68 +72,10 @@ use rayon::prelude::*;
 use spec::Face;
 use sprs::CsMat;
 use std::time::Instant;
+use terms::{FaceLoad, Plane, Surface, Term};
 
 /// Stefan–Boltzmann constant σ [W/(m²·K⁴)] (CODATA 2018, exact).
 pub const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
-
-/// A Dirichlet face plane of a body.
-#[derive(Debug, Clone, Copy)]
-struct Plane {
-    body: u16,
-    axis: usize,
-    /// Coordinate of the plane along `axis`.
-    at: f64,
-    /// −1: the body lies above the plane (face `x-`), +1: below (face `x+`).
-    side: f64,
-    temperature: f64,
-}
-
-impl Plane {
-    /// Distance from the plane into the body (negative outside).
-    fn depth<const D: usize>(&self, x: &Vector<D>) -> f64 {
-        -self.side * (x[self.axis] - self.at)
-    }
-}
-
-/// A face condition on exposed particles.
-#[derive(Debug, Clone, Copy)]
-struct Surface {
-    body: u16,
-    face: Face,
-    flux: f64,
-    convection: f64,
-    emissivity: f64,
-}
-
-/// One heat-exchange term of a particle: heat rate (w k̄ + g) (σ T_b + c − T_a), geometry `w` and
-/// the fixed conductance `g` (the gas path between grains) for the step. A real pair has σ = 1,
-/// c = 0; a mirror ghost of b has σ = ∓1 and c = 2 T̄_w or 0.
-#[derive(Debug, Clone, Copy)]
-struct Term {
-    b: u32,
-    w: f64,
-    g: f64,
-    sigma: f64,
-    c: f64,
-    /// Crosses the boundary (ghost or reservoir), for the energy balance.
-    boundary: bool,
-}
-
-impl Term {
-    /// Conductance of the term with conductivities `ka`, `kb`: w k̄ + g.
-    #[inline]
-    fn conductance(&self, ka: f64, kb: f64) -> f64 {
-        self.w * harmonic(ka, kb) + self.g
-    }
-}
-
-/// Face terms of one particle for the step: Σ q A, Σ h A, Σ ε σ A.
-#[derive(Debug, Clone, Copy, Default)]
-struct FaceLoad {
-    flux: f64,
-    convection: f64,
-    radiation: f64,
-}
 
 /// Why a thermal step failed.
 #[derive(Debug, thiserror::Error)]
@@ -318,163 +261,6 @@ impl<const D: usize> Thermal<D> {
     /// The solver's label, e.g. `cholesky`.
     pub fn solver_name(&self) -> String {
         self.solver.name()
-    }
-
-    /// Heat-exchange terms and face loads of every particle for the step's geometry.
-    fn terms(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        volume: &[f64],
-    ) -> (Vec<Vec<Term>>, Vec<FaceLoad>) {
-        let n = parts.len();
-        let support = pairs.kernel.support();
-        let lambda = self.laplacian_factor;
-        let pair_w = |a: usize, b: usize, r: f64| {
-            -2.0 * volume[a] * volume[b] * pairs.kernel.laplacian_factor(r) / lambda
-        };
-        let prepared = match &self.pair_paths {
-            Some(paths) => paths.prepare(parts, pairs, volume, &self.active),
-            None => Vec::new(),
-        };
-        let conductivity = |f: usize| {
-            let phase = self.phase(parts, f);
-            phase.conductivity_of(
-                self.temperature[f],
-                phase.liquid_fraction(self.enthalpy[f]),
-                self.molten_once[f],
-            )
-        };
-        let rows: Vec<(Vec<Term>, FaceLoad)> = (0..n)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|a| {
-                if !self.active[a] || self.fixed[a] {
-                    return (Vec::new(), FaceLoad::default());
-                }
-                let mut terms = Vec::with_capacity(pairs.nl.of(a).len() + 4);
-                pairs.for_each(a, |b, _, r| {
-                    if !self.active[b] || r <= 0.0 {
-                        return;
-                    }
-                    let claimed = self.pair_paths.as_ref().and_then(|paths| {
-                        paths.pair(parts, pairs, a, b, r, volume, &prepared, &conductivity)
-                    });
-                    let (w, g) = claimed.unwrap_or_else(|| (pair_w(a, b, r), 0.0));
-                    if w == 0.0 && g == 0.0 {
-                        return;
-                    }
-                    terms.push(Term {
-                        b: b as u32,
-                        w,
-                        g,
-                        sigma: 1.0,
-                        c: 0.0,
-                        boundary: self.fixed[b],
-                    });
-                });
-                self.mirror_terms(a, parts, pairs, &pair_w, support, &mut terms);
-                (terms, self.face_load(a, parts, pairs, volume[a]))
-            })
-            .collect();
-        rows.into_iter().unzip()
-    }
-
-    /// Mirror-ghost terms of particle `a` for the Dirichlet planes of its body within the support:
-    /// single mirrors (T* = 2 T_w − T_b) and, for planes on different axes, their combinations.
-    fn mirror_terms(
-        &self,
-        a: usize,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        pair_w: &dyn Fn(usize, usize, f64) -> f64,
-        support: f64,
-        terms: &mut Vec<Term>,
-    ) {
-        if self
-            .pair_paths
-            .as_ref()
-            .is_some_and(|paths| paths.skips_mirrors(parts, a))
-        {
-            return;
-        }
-        let near: Vec<&Plane> = self
-            .planes
-            .iter()
-            .filter(|p| {
-                p.body == parts.body[a] && {
-                    let s = p.depth(&pairs.x[a]);
-                    s > 0.0 && s < support
-                }
-            })
-            .collect();
-        if near.is_empty() {
-            return;
-        }
-        let combos = 1usize << near.len();
-        let mut candidates: Vec<usize> = pairs.nl.of(a).iter().map(|&b| b as usize).collect();
-        candidates.push(a);
-        for mask in 1..combos {
-            let set: Vec<&Plane> = (0..near.len())
-                .filter(|i| mask & (1 << i) != 0)
-                .map(|i| near[i])
-                .collect();
-            // Only planes on distinct axes combine (two faces of one axis: see the module doc).
-            if (1..set.len()).any(|i| set[..i].iter().any(|p| p.axis == set[i].axis)) {
-                continue;
-            }
-            let odd = set.len() % 2 == 1;
-            let t_mean = set.iter().map(|p| p.temperature).sum::<f64>() / set.len() as f64;
-            for &b in &candidates {
-                if !self.active[b] || parts.body[b] != parts.body[a] {
-                    continue;
-                }
-                if set.iter().any(|p| p.depth(&pairs.x[b]) <= 0.0) {
-                    continue;
-                }
-                let mut image = pairs.x[b];
-                for p in &set {
-                    image[p.axis] = 2.0 * p.at - image[p.axis];
-                }
-                let r = pairs.domain.displacement(&pairs.x[a], &image).norm();
-                if r >= support || r == 0.0 {
-                    continue;
-                }
-                terms.push(Term {
-                    b: b as u32,
-                    w: pair_w(a, b, r),
-                    g: 0.0,
-                    sigma: if odd { -1.0 } else { 1.0 },
-                    c: if odd { 2.0 * t_mean } else { 0.0 },
-                    boundary: true,
-                });
-            }
-        }
-    }
-
-    /// Σ q A, Σ h A and Σ ε σ A over the faces on which particle `a` is exposed.
-    fn face_load(&self, a: usize, parts: &Particles<D>, pairs: &Pairs<D>, volume: f64) -> FaceLoad {
-        let mut load = FaceLoad::default();
-        let area = volume.powf((D as f64 - 1.0) / D as f64);
-        for s in self.surfaces.iter().filter(|s| s.body == parts.body[a]) {
-            let mut blocked = false;
-            pairs.for_each(a, |_, r_ab, _| {
-                // r_ba along the outward normal n = side e_axis.
-                let along = -r_ab[s.face.axis] * s.face.side as f64;
-                if along > 0.25 * self.dx {
-                    let across2 = r_ab.norm_squared() - along * along;
-                    if across2 < 0.25 * along * along {
-                        blocked = true;
-                    }
-                }
-            });
-            if !blocked {
-                load.flux += s.flux * area;
-                load.convection += s.convection * area;
-                load.radiation += s.emissivity * STEFAN_BOLTZMANN * area;
-            }
-        }
-        load
     }
 
     /// Conductivity of every active particle at temperatures `t` and enthalpies `h`.
@@ -743,31 +529,10 @@ impl<const D: usize> Thermal<D> {
                 // d/dT of −[hA(T∞ − T) + εσA(T∞⁴ − T⁴)] at T_k: radiation linearised about T_k.
                 diag += theta * (load.convection + 4.0 * load.radiation * t[a].powi(3));
                 entries.push((slot[a], diag));
-                entries.sort_unstable_by_key(|e| e.0);
-                // Merge duplicate columns (a pair and a mirror of the same particle).
-                let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
-                for (j, v) in entries {
-                    match merged.last_mut() {
-                        Some(last) if last.0 == j => last.1 += v,
-                        _ => merged.push((j, v)),
-                    }
-                }
-                merged
+                crate::linalg::merge_row(entries)
             })
             .collect();
-        let m = unknowns.len();
-        let mut indptr = Vec::with_capacity(m + 1);
-        let mut indices = Vec::new();
-        let mut data = Vec::new();
-        indptr.push(0);
-        for entries in rows {
-            for (j, v) in entries {
-                indices.push(j);
-                data.push(v);
-            }
-            indptr.push(indices.len());
-        }
-        CsMat::new((m, m), indptr, indices, data)
+        crate::linalg::csr_from_rows(rows.into_iter())
     }
 
     /// Marks the fully molten particles, and where the scene allows it changes kinds: solid or
@@ -805,11 +570,4 @@ impl<const D: usize> Thermal<D> {
         }
         (melted, solidified)
     }
-}
-
-/// Harmonic mean 2 k_a k_b / (k_a + k_b) (Cleary & Monaghan 1999, eq. 9).
-#[inline]
-fn harmonic(ka: f64, kb: f64) -> f64 {
-    let s = ka + kb;
-    if s > 0.0 { 2.0 * ka * kb / s } else { 0.0 }
 }

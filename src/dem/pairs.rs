@@ -1,0 +1,258 @@
+//! Contact candidates and their forces: the pairs within reach of each grain (with their
+//! tangential springs, kept across rebuilds), one evaluation per pair, and the sums per grain.
+
+use super::Dem;
+use super::contact::{self, PairLaw, V3};
+use crate::operators::Pairs;
+use crate::particles::{Particles, Vector};
+use rayon::prelude::*;
+
+/// What the contacts of one grain sum to: force, torque, the number of contacts and its largest
+/// overlap over its diameter.
+type GrainLoad = (V3, V3, usize, f64);
+
+/// A contact candidate: grain i, partner j and the tangential spring as seen from i.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PairSlot {
+    i: u32,
+    j: u32,
+    spring: V3,
+}
+
+/// One pair's contact: force on i (−it on j), torques on i and j, overlap (0: not touching).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PairOut {
+    force: V3,
+    torque_i: V3,
+    torque_j: V3,
+    overlap: f64,
+}
+
+pub(super) fn to3<const D: usize>(v: &Vector<D>) -> V3 {
+    V3::from_fn(|k, _| if k < D { v[k] } else { 0.0 })
+}
+
+pub(super) fn from3<const D: usize>(v: &V3) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| v[k])
+}
+
+impl<const D: usize> Dem<D> {
+    /// The law of a contact of grain `a` with partner `b` (a grain of the same law, or a fixed
+    /// particle: m* = m, R* = R_a, dashpots × √2).
+    pub(super) fn contact_law(&self, a: usize, b_is_grain: bool, rb: f64) -> PairLaw {
+        let (mut law, _) = self.laws[a].expect("grains have a law");
+        if b_is_grain {
+            let ra = self.radius[a];
+            law.reduced_radius = ra * rb / (ra + rb);
+        } else {
+            law.eta_n *= std::f64::consts::SQRT_2;
+            law.eta_t *= std::f64::consts::SQRT_2;
+            law.reduced_radius = self.radius[a];
+        }
+        law
+    }
+
+    /// Forces at the current state: new accelerations, angular accelerations and springs (advanced
+    /// by `h`), the contact count and the largest overlap ratio. Each pair is evaluated once; a
+    /// grain sums the pairs it heads (+F) and those it is the partner of (−F).
+    pub(super) fn evaluate(
+        &mut self,
+        grains: &[usize],
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        h: f64,
+        contacts: &mut usize,
+        max_overlap: &mut f64,
+    ) {
+        let mut slots = std::mem::take(&mut self.pair_slots);
+        let mut out = std::mem::take(&mut self.pair_out);
+        let this = &*self;
+        slots
+            .par_iter_mut()
+            .with_min_len(1024)
+            .map(|slot| this.pair_force(slot, parts, pairs, h))
+            .collect_into_vec(&mut out);
+        self.pair_slots = slots;
+        let this = &*self;
+        let loads: Vec<GrainLoad> = grains
+            .par_iter()
+            .with_min_len(512)
+            .map(|&a| {
+                let (mut f, mut m, mut count, mut worst) = (V3::zeros(), V3::zeros(), 0, 0.0f64);
+                for o in &out[this.pair_start[a]..this.pair_start[a + 1]] {
+                    if o.overlap > 0.0 {
+                        f += o.force;
+                        m += o.torque_i;
+                        count += 1;
+                        worst = worst.max(o.overlap / (2.0 * this.radius[a]));
+                    }
+                }
+                for &p in &this.reverse[this.reverse_start[a]..this.reverse_start[a + 1]] {
+                    let o = &out[p as usize];
+                    if o.overlap > 0.0 {
+                        f -= o.force;
+                        m += o.torque_j;
+                        count += 1;
+                        worst = worst.max(o.overlap / (2.0 * this.radius[a]));
+                    }
+                }
+                (f, m, count, worst)
+            })
+            .collect();
+        self.pair_out = out;
+        *contacts = 0;
+        for (k, (&a, (f, m, count, overlap))) in grains.iter().zip(loads).enumerate() {
+            let mass = parts.mass[a];
+            let mut force = from3::<D>(&f) + self.external_force[a];
+            if let Some(Some(l)) = self.external_loads.get(k) {
+                force += l.force + (l.velocity - parts.v[a]) * l.beta;
+            }
+            self.acc[a] = force / mass + self.gravity;
+            let mut alpha = m / self.inertia[a];
+            if D == 2 {
+                // Discs turn about z only.
+                alpha.x = 0.0;
+                alpha.y = 0.0;
+            }
+            self.alpha[a] = alpha;
+            *contacts += count;
+            *max_overlap = max_overlap.max(overlap);
+        }
+    }
+
+    /// Rebuilds the contact candidates — per grain a, the grains b > a with a law and the walls
+    /// and solids within 1.2 (R_a + R_b) in the step's neighbour list, sorted by b — carrying the
+    /// springs of continuing contacts (a merge of the old and new sorted rows), and the reverse
+    /// index of the pairs each grain is the partner of.
+    pub(super) fn refresh_slots(
+        &mut self,
+        grains: &[usize],
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+    ) {
+        let n = parts.len();
+        let old_start = std::mem::take(&mut self.pair_start);
+        let old = std::mem::take(&mut self.pair_slots);
+        let rows: Vec<Vec<PairSlot>> = grains
+            .par_iter()
+            .with_min_len(256)
+            .map(|&a| {
+                let ra = self.radius[a];
+                let mut row: Vec<PairSlot> = pairs
+                    .nl
+                    .of(a)
+                    .iter()
+                    .copied()
+                    .filter(|&b| {
+                        let b = b as usize;
+                        let rb = self.radius[b];
+                        let partner = (self.moves(parts, b) && b > a)
+                            || (parts.kind[b].is_boundary() && rb > 0.0);
+                        partner
+                            && pairs.domain.displacement(&parts.x[a], &parts.x[b]).norm()
+                                < 1.2 * (ra + rb)
+                    })
+                    .map(|b| PairSlot {
+                        i: a as u32,
+                        j: b,
+                        spring: V3::zeros(),
+                    })
+                    .collect();
+                row.sort_unstable_by_key(|s| s.j);
+                if old_start.len() == n + 1 {
+                    let previous = &old[old_start[a]..old_start[a + 1]];
+                    let mut k = 0;
+                    for slot in &mut row {
+                        while k < previous.len() && previous[k].j < slot.j {
+                            k += 1;
+                        }
+                        if k < previous.len() && previous[k].j == slot.j {
+                            slot.spring = previous[k].spring;
+                        }
+                    }
+                }
+                row
+            })
+            .collect();
+        let mut start = vec![0usize; n + 1];
+        for (&a, row) in grains.iter().zip(&rows) {
+            start[a + 1] = row.len();
+        }
+        for a in 0..n {
+            start[a + 1] += start[a];
+        }
+        let mut slots = Vec::with_capacity(start[n]);
+        for row in rows {
+            slots.extend(row);
+        }
+        // Reverse index: for each grain, the pairs in which it is the partner j.
+        let mut reverse_start = vec![0usize; n + 1];
+        for s in &slots {
+            if self.is_grain[s.j as usize] {
+                reverse_start[s.j as usize + 1] += 1;
+            }
+        }
+        for a in 0..n {
+            reverse_start[a + 1] += reverse_start[a];
+        }
+        let mut fill = reverse_start.clone();
+        let mut reverse = vec![0u32; reverse_start[n]];
+        for (p, s) in slots.iter().enumerate() {
+            let j = s.j as usize;
+            if self.is_grain[j] {
+                reverse[fill[j]] = p as u32;
+                fill[j] += 1;
+            }
+        }
+        self.pair_start = start;
+        self.pair_slots = slots;
+        self.reverse_start = reverse_start;
+        self.reverse = reverse;
+        self.grain_ids = grains.to_vec();
+    }
+
+    /// One pair's contact at the current state; advances its spring by `h`.
+    fn pair_force(
+        &self,
+        slot: &mut PairSlot,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        h: f64,
+    ) -> PairOut {
+        let (a, b) = (slot.i as usize, slot.j as usize);
+        let (ra, rb) = (self.radius[a], self.radius[b]);
+        let d = to3::<D>(&pairs.domain.displacement(&parts.x[b], &parts.x[a]));
+        let dist2 = d.norm_squared();
+        let reach = ra + rb;
+        if dist2 >= reach * reach || dist2 == 0.0 {
+            // Not touching: the contact (if any) ended, and its history with it.
+            slot.spring = V3::zeros();
+            return PairOut::default();
+        }
+        let dist = dist2.sqrt();
+        let overlap = reach - dist;
+        let n = d / dist;
+        // (A grain melted into fluid since the candidates were built is no partner any more.)
+        let b_grain = self.moves(parts, b);
+        if self.is_grain[b] && !b_grain {
+            slot.spring = V3::zeros();
+            return PairOut::default();
+        }
+        let (wb, vb) = if b_grain {
+            (self.omega[b], to3::<D>(&parts.v[b]))
+        } else {
+            (V3::zeros(), V3::zeros())
+        };
+        let wa = self.omega[a];
+        let rel_v = to3::<D>(&parts.v[a]) - vb + (ra * wa + rb * wb).cross(&n);
+        let law = self.contact_law(a, b_grain, rb);
+        let r = contact::contact(&law, n, overlap, rel_v, slot.spring, h, ra, rb, wa - wb);
+        slot.spring = r.spring;
+        PairOut {
+            force: r.force,
+            torque_i: r.torque_i,
+            torque_j: r.torque_j,
+            overlap,
+        }
+    }
+}

@@ -1,0 +1,240 @@
+//! The `[dem]` table: contact laws per material, the DEM step, the gas between grains, and the
+//! lines `isph check` prints for it.
+
+use super::contact;
+use crate::particles::Kind;
+use crate::setup::{SceneError, Setup, positive};
+use serde::{Deserialize, Serialize};
+
+fn default_steps_per_contact() -> f64 {
+    20.0
+}
+fn default_tangential_ratio() -> f64 {
+    2.0 / 7.0
+}
+fn default_restitution() -> f64 {
+    0.5
+}
+fn default_friction() -> f64 {
+    0.3
+}
+fn default_gas_lens() -> f64 {
+    0.2
+}
+fn default_gas_min_gap() -> f64 {
+    4e-10
+}
+
+/// The `[dem]` table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemSpec {
+    /// Grain properties per scene material.
+    pub materials: Vec<DemMaterial>,
+    /// DEM steps per contact duration (t_c / Δt_DEM), default 20.
+    #[serde(default = "default_steps_per_contact")]
+    pub steps_per_contact: f64,
+    /// Fixed DEM step [s] instead of t_c / steps_per_contact.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Accept a fixed DEM step beyond the stability limit.
+    #[serde(default)]
+    pub allow_unstable: bool,
+    /// k_t / k_n (default 2/7: equal normal and tangential periods for solid spheres).
+    #[serde(default = "default_tangential_ratio")]
+    pub tangential_ratio: f64,
+    /// Random displacement of each grain at the start, as a fraction of the free gap Δx − d to its
+    /// lattice neighbours (in [0, 1); a perfect lattice settles as stacked columns). Deterministic
+    /// (seeded by the particle index).
+    #[serde(default)]
+    pub initial_jitter: f64,
+    /// Conductivity k_g of the gas between the grains [W/(m·K)] for the gas-lens heat path with
+    /// `[thermal]` (default 0: none; air ≈ 0.026 at 300 K).
+    #[serde(default)]
+    pub gas_conductivity: f64,
+    /// Gas-lens thickness over the grain radius (default 0.2, MFiX).
+    #[serde(default = "default_gas_lens")]
+    pub gas_lens: f64,
+    /// Smallest gap of the gas path [m] (default 4e-10, MFiX).
+    #[serde(default = "default_gas_min_gap")]
+    pub gas_min_gap: f64,
+}
+
+/// DEM properties of one scene material (its density is the scene material's).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemMaterial {
+    /// Name of a `[[materials]]` entry.
+    pub material: String,
+    /// Grain diameter [m].
+    pub diameter: f64,
+    /// Normal stiffness k_n [N/m] (or give `collision_time`).
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+    /// Grain–grain contact duration t_c [s], from which k_n = m* (π² + ln² e) / t_c².
+    #[serde(default)]
+    pub collision_time: Option<f64>,
+    /// Coefficient of restitution e in (0, 1].
+    #[serde(default = "default_restitution")]
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+    /// Rolling friction coefficient μ_r.
+    #[serde(default)]
+    pub rolling_friction: f64,
+}
+
+/// Mass of a grain of diameter `d` and density `rho` in `dim` dimensions (per metre in 2-D).
+pub fn grain_mass(dim: usize, d: f64, rho: f64) -> f64 {
+    use std::f64::consts::PI;
+    if dim == 2 {
+        rho * PI * d * d / 4.0
+    } else {
+        rho * PI * d * d * d / 6.0
+    }
+}
+
+impl DemMaterial {
+    /// (k_n, ζ) of a grain–grain contact of this material with grains of mass `m`.
+    pub fn law(&self, m: f64) -> (f64, f64) {
+        let zeta = contact::damping_ratio(self.restitution);
+        let k = match (self.stiffness, self.collision_time) {
+            (Some(k), _) => k,
+            (None, Some(tc)) => {
+                let l = self.restitution.ln();
+                0.5 * m * (std::f64::consts::PI.powi(2) + l * l) / (tc * tc)
+            }
+            (None, None) => f64::NAN,
+        };
+        (k, zeta)
+    }
+}
+
+impl DemSpec {
+    /// Checks values and names against the scene's materials and bodies (rules that join the
+    /// `[dem]` table with another are in [`crate::scene::Scene::validate`]).
+    pub fn validate(&self, setup: &Setup) -> Result<(), SceneError> {
+        if self.materials.is_empty() {
+            return Err(SceneError::invalid(
+                "dem.materials",
+                "[]",
+                "at least one [[dem.materials]] entry is needed",
+            ));
+        }
+        if !(self.steps_per_contact >= 5.0 && self.steps_per_contact.is_finite()) {
+            return Err(SceneError::invalid(
+                "dem.steps_per_contact",
+                self.steps_per_contact,
+                "must be ≥ 5 (20–50 is usual; fewer misses the contact's peak)",
+            ));
+        }
+        if let Some(dt) = self.dt {
+            positive("dem.dt", dt)?;
+        }
+        if !(0.0..1.0).contains(&self.initial_jitter) {
+            return Err(SceneError::invalid(
+                "dem.initial_jitter",
+                self.initial_jitter,
+                "must be in [0, 1)",
+            ));
+        }
+        if !(self.gas_conductivity >= 0.0 && self.gas_conductivity.is_finite()) {
+            return Err(SceneError::invalid(
+                "dem.gas_conductivity",
+                self.gas_conductivity,
+                "must be ≥ 0 W/(m·K)",
+            ));
+        }
+        positive("dem.gas_lens", self.gas_lens)?;
+        positive("dem.gas_min_gap", self.gas_min_gap)?;
+        if !(self.tangential_ratio >= 0.0 && self.tangential_ratio <= 1.0) {
+            return Err(SceneError::invalid(
+                "dem.tangential_ratio",
+                self.tangential_ratio,
+                "must be in [0, 1]",
+            ));
+        }
+        let support = 2.0 * setup.h;
+        for (i, m) in self.materials.iter().enumerate() {
+            let key = |s: &str| format!("dem.materials[{i}].{s}");
+            if setup.material_index(&m.material).is_none() {
+                return Err(SceneError::invalid(
+                    key("material"),
+                    &m.material,
+                    "must name a [[materials]] entry",
+                ));
+            }
+            positive(&key("diameter"), m.diameter)?;
+            // Contacts are found in the neighbour list (radius 2h): a contact reaches (d + Δx)/2
+            // to a wall particle and d to a grain; a quarter of the list is left as margin.
+            let reach = m.diameter.max(0.5 * (m.diameter + setup.dx));
+            if reach > 0.75 * support {
+                return Err(SceneError::invalid(
+                    key("diameter"),
+                    m.diameter,
+                    format!(
+                        "grains must fit the neighbour list: the contact reach {reach:.4e} m must not exceed 0.75 × 2h = {:.4e} m (raise h_over_dx or lower the diameter)",
+                        0.75 * support
+                    ),
+                ));
+            }
+            match (m.stiffness, m.collision_time) {
+                (Some(k), None) => positive(&key("stiffness"), k)?,
+                (None, Some(t)) => positive(&key("collision_time"), t)?,
+                _ => {
+                    return Err(SceneError::invalid(
+                        key("stiffness"),
+                        m.stiffness,
+                        "give exactly one of stiffness and collision_time",
+                    ));
+                }
+            }
+            if !(m.restitution > 0.0 && m.restitution <= 1.0) {
+                return Err(SceneError::invalid(
+                    key("restitution"),
+                    m.restitution,
+                    "must be in (0, 1]",
+                ));
+            }
+            for (name, v) in [
+                ("friction", m.friction),
+                ("rolling_friction", m.rolling_friction),
+            ] {
+                if !(v >= 0.0 && v.is_finite()) {
+                    return Err(SceneError::invalid(key(name), v, "must be ≥ 0 and finite"));
+                }
+            }
+        }
+        for (bi, b) in setup.bodies.iter().enumerate() {
+            if b.kind == Kind::Grain && !self.materials.iter().any(|m| m.material == b.material) {
+                return Err(SceneError::invalid(
+                    format!("bodies[{bi}].material"),
+                    &b.material,
+                    "a grain body's material needs a [[dem.materials]] entry",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Lines for `isph check`: per DEM material the grain mass, k_n, ζ, the grain–grain contact
+/// duration, its stability limit and the DEM step that follows.
+pub fn check_lines(spec: &DemSpec, setup: &Setup) -> Vec<String> {
+    spec.materials
+        .iter()
+        .filter_map(|m| {
+            let rho = setup.materials[setup.material_index(&m.material)?].density;
+            let mass = grain_mass(setup.dim, m.diameter, rho);
+            let (k, zeta) = m.law(mass);
+            let tc = contact::contact_time(k, 0.5 * mass, zeta);
+            let stable = contact::stable_step(k, 0.5 * mass, zeta);
+            let dt = spec.dt.unwrap_or(tc / spec.steps_per_contact);
+            Some(format!(
+                "dem `{}`: d = {:e} m, m = {mass:.4e} kg, k_n = {k:.4e} N/m, ζ = {zeta:.4}, t_c = {tc:.4e} s, stable dt < {stable:.4e} s, DEM step {dt:.4e} s",
+                m.material, m.diameter
+            ))
+        })
+        .collect()
+}
