@@ -295,7 +295,7 @@ impl Observer for Progress {
     fn frame(&mut self, _: &Frame) -> Result<(), OutputError> {
         Ok(())
     }
-    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), OutputError> {
+    fn step(&mut self, _: f64, _: &isph::sim::StepRecord) -> Result<(), OutputError> {
         Ok(())
     }
     fn progress(&mut self, t: f64, dt: f64, t_end: f64, step: u64) {

@@ -4,7 +4,7 @@ use crate::geometry;
 use crate::output::{Frame, McapWriter, OutputError};
 use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
-use crate::sim::{Observer, RunOutcome, SimError, Simulation, Status};
+use crate::sim::{Observer, RunOutcome, SimError, Simulation, Status, StepRecord};
 use crate::timestep;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -23,8 +23,8 @@ impl Observer for McapObserver<'_> {
         self.writer.write_frame(frame)?;
         self.progress.frame(frame)
     }
-    fn step(&mut self, t: f64, record: &serde_json::Value) -> Result<(), OutputError> {
-        self.writer.write_diagnostics(t, record)?;
+    fn step(&mut self, t: f64, record: &StepRecord) -> Result<(), OutputError> {
+        self.writer.write_diagnostics(t, &record.to_json())?;
         self.progress.step(t, record)
     }
     fn progress(&mut self, t: f64, dt: f64, t_end: f64, step: u64) {

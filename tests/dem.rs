@@ -116,11 +116,11 @@ fn the_papers_step_is_sub_stepped_and_a_fixed_unstable_step_refused() {
     let expected = (1e-4 / (tc / 20.0)).ceil() as u64;
     let r = sim.step_once().unwrap();
     println!(
-        "t_c {tc:.4e} s, stable {:.4e} s, sub-steps {}",
+        "t_c {tc:.4e} s, stable {:.4e} s, sub-steps {:?}",
         dem_stable(&sim),
-        r["dem_substeps"]
+        r.dem.as_ref().map(|d| d.dem_substeps)
     );
-    assert_eq!(r["dem_substeps"].as_u64().unwrap(), expected);
+    assert_eq!(r.dem.expect("a DEM report").dem_substeps as u64, expected);
     let mut fixed = flux.to_vec();
     fixed.push("dem.dt=1e-4");
     let err = Simulation::<3>::new(load("cases/dem_drop.toml", &fixed))
@@ -188,16 +188,18 @@ fn reduced_box_fill_settles_to_a_random_packing() {
         ],
     );
     let mut sim = Simulation::<3>::new(scene).unwrap();
-    let mut last = serde_json::Value::Null;
+    let mut last = None;
     let mut overlap = 0.0f64;
     while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
-        last = sim.step_once().unwrap();
-        overlap = overlap.max(last["dem_max_overlap_ratio"].as_f64().unwrap());
+        let report = sim.step_once().unwrap().dem.expect("a DEM report");
+        overlap = overlap.max(report.dem_max_overlap_ratio);
+        last = Some(report);
     }
-    let grains = last["dem_grains"].as_u64().unwrap() as f64;
+    let last = last.expect("the box fill takes steps");
+    let grains = last.dem_grains as f64;
     let m = isph::dem::grain_mass(3, 0.0005, 3230.0);
-    let ke = last["dem_kinetic_energy"].as_f64().unwrap() / grains;
-    let packing = last["dem_packing_fraction"].as_f64().unwrap();
+    let ke = last.dem_kinetic_energy / grains;
+    let packing = last.dem_packing_fraction;
     println!("box fill: packing {packing:.4}, KE/grain {ke:.3e} J, max overlap {overlap:.4} d");
     assert!((0.55..=0.64).contains(&packing), "packing {packing}");
     assert!(ke < 1e-3 * m * 9.81 * 0.0005, "still moving: {ke}");
@@ -335,7 +337,7 @@ initial = 400.0
         let expected = 300.0 + (t0 - 300.0) / (1.0 + h * 1e-4 / (m * 800.0));
         assert!(
             ((t1 - 300.0) / (expected - 300.0) - 1.0).abs() < 1e-9,
-            "T {t1} vs {expected}: {r}"
+            "T {t1} vs {expected}: {r:?}"
         );
         checked += 1;
     }
@@ -472,12 +474,7 @@ fn grain_settles_in_a_viscous_liquid_at_the_stokes_velocity() {
     let mut carried = 0.0;
     while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
         let r = sim.step_once().unwrap();
-        let drag: Vec<f64> = r["dem_fluid_drag"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let drag: Vec<f64> = r.dem.expect("a DEM report").dem_fluid_drag;
         let reaction: Vec<f64> = (0..3)
             .map(|k| {
                 (0..sim.particles.len())
@@ -585,7 +582,7 @@ initial = 400.0
     let mc = sim.particles.mass[g] * 800.0;
     let h = 2.0 * std::f64::consts::PI * 0.00025 * 0.15;
     let r = sim.step_once().unwrap();
-    let dt = r["dt"].as_f64().unwrap();
+    let dt = r.dt;
     let expected = 300.0 + 100.0 / (1.0 + h * dt / mc);
     let t1 = sim.thermal.as_ref().unwrap().temperature[g];
     println!("hot grain, first step: T {t1:.5} K vs Nu = 2: {expected:.5} K");

@@ -97,8 +97,12 @@ fn closed_box_without_free_surface_is_solved_not_refused() {
     ))
     .unwrap();
     let record = sim.step_once().expect("step");
-    assert_eq!(record["pinned"], 1);
-    assert_eq!(record["free_surface_particles"], 0);
+    let fluid = record.fluid.expect("a fluid report");
+    let Some(isph::fluid::SchemeDetails::Projection(projection)) = &fluid.details else {
+        panic!("the projection reports its system");
+    };
+    assert_eq!(projection.pinned, 1);
+    assert_eq!(fluid.free_surface_particles, 0);
     let flag = AtomicBool::new(false);
     let out = sim.run(&mut Discard, &flag).unwrap();
     assert_eq!(out.status, Status::Completed);

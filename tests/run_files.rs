@@ -91,7 +91,7 @@ impl Observer for StopAfter<'_> {
     fn frame(&mut self, _: &Frame) -> Result<(), isph::output::OutputError> {
         Ok(())
     }
-    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), isph::output::OutputError> {
+    fn step(&mut self, _: f64, _: &isph::sim::StepRecord) -> Result<(), isph::output::OutputError> {
         Ok(())
     }
     fn progress(&mut self, _: f64, _: f64, _: f64, step: u64) {
@@ -246,7 +246,7 @@ impl Observer for KeepFrames {
         self.0.push(frame.clone());
         Ok(())
     }
-    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), isph::output::OutputError> {
+    fn step(&mut self, _: f64, _: &isph::sim::StepRecord) -> Result<(), isph::output::OutputError> {
         Ok(())
     }
 }

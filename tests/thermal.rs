@@ -8,7 +8,7 @@ use isph::scene::Scene;
 use isph::sim::Simulation;
 use isph::study::accuracy::Accuracy;
 use isph::study::converge;
-use isph::thermal::{STEFAN_BOLTZMANN, analytic};
+use isph::thermal::{STEFAN_BOLTZMANN, ThermalReport, analytic};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
@@ -25,14 +25,21 @@ fn parse(text: &str) -> Scene {
     Scene::parse(text, "test", &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Runs to t_end, returning the step records.
-fn run<const D: usize>(sim: &mut Simulation<D>) -> Vec<serde_json::Value> {
+/// Runs to t_end, returning the thermal module's report of every step.
+fn run<const D: usize>(sim: &mut Simulation<D>) -> Vec<ThermalReport> {
     let t_end = sim.scene.time.t_end;
     let mut records = Vec::new();
     while sim.t < t_end * (1.0 - 1e-12) {
-        records.push(sim.step_once().unwrap_or_else(|e| panic!("{e}")));
+        records.push(thermal_report(
+            sim.step_once().unwrap_or_else(|e| panic!("{e}")),
+        ));
     }
     records
+}
+
+/// The thermal part of a step record.
+fn thermal_report(record: isph::sim::StepRecord) -> ThermalReport {
+    record.thermal.expect("a thermal scene reports its step")
 }
 
 fn orders(file: &str, dxs: &[f64]) -> (Vec<converge::ConvergeRow>, f64) {
@@ -75,10 +82,10 @@ fn erfc_and_plate_converge_at_second_order() {
 fn pure_conduction_energy_balance_closes() {
     let mut sim = Simulation::<2>::new(load("cases/conduction_slab.toml", &[])).unwrap();
     for r in run(&mut sim) {
-        let b = r["thermal_energy_balance"].as_f64().unwrap();
-        assert!(b.abs() < 1e-8, "energy balance {b} at step {}", r["step"]);
-        assert!(r["thermal_t_min"].as_f64().unwrap() >= 300.0 - 1e-9);
-        assert!(r["thermal_t_max"].as_f64().unwrap() <= 400.0 + 1e-9);
+        let b = r.thermal_energy_balance;
+        assert!(b.abs() < 1e-8, "energy balance {b} in {r:?}");
+        assert!(r.thermal_t_min >= 300.0 - 1e-9);
+        assert!(r.thermal_t_max <= 400.0 + 1e-9);
     }
 }
 
@@ -154,7 +161,7 @@ fn face_flux_enters_through_the_exposed_column() {
         e1 - e0
     );
     for r in records {
-        assert!(r["thermal_energy_balance"].as_f64().unwrap().abs() < 1e-8);
+        assert!(r.thermal_energy_balance.abs() < 1e-8);
     }
 }
 
@@ -205,9 +212,9 @@ fn radiation_cools_a_lumped_block() {
     assert!((t - y).abs() < 0.1, "T {t} vs {y}");
     assert!(y < 480.0, "the test must cool noticeably ({y})");
     for r in records {
-        assert!(r["thermal_converged"].as_bool().unwrap(), "{r}");
-        let b = r["thermal_energy_balance"].as_f64().unwrap();
-        assert!(b.abs() < 1e-8, "balance {b}: {r}");
+        assert!(r.thermal_converged, "{r:?}");
+        let b = r.thermal_energy_balance;
+        assert!(b.abs() < 1e-8, "balance {b}: {r:?}");
     }
 }
 
@@ -248,8 +255,8 @@ fn stefan_front(file: &str, set: &[&str]) -> f64 {
     let mut sim = Simulation::<2>::new(scene).unwrap();
     let t_end = sim.scene.time.t_end;
     while sim.t < t_end * (1.0 - 1e-12) {
-        let r = sim.step_once().unwrap();
-        assert!(r["thermal_converged"].as_bool().unwrap(), "{r}");
+        let r = thermal_report(sim.step_once().unwrap());
+        assert!(r.thermal_converged, "{r:?}");
         acc.observe(&sim);
     }
     let m = acc.measure(&sim);
@@ -413,9 +420,9 @@ fn thousandfold_explicit_step_stays_monotone() {
     ))
     .unwrap();
     for _ in 0..10 {
-        let r = sim.step_once().unwrap();
-        assert!(r["thermal_t_min"].as_f64().unwrap() >= 300.0 - 1e-9, "{r}");
-        assert!(r["thermal_t_max"].as_f64().unwrap() <= 400.0 + 1e-9, "{r}");
+        let r = thermal_report(sim.step_once().unwrap());
+        assert!(r.thermal_t_min >= 300.0 - 1e-9, "{r:?}");
+        assert!(r.thermal_t_max <= 400.0 + 1e-9, "{r:?}");
         let th = sim.thermal.as_ref().unwrap();
         let p = &sim.particles;
         let row: Vec<(f64, f64)> = {
@@ -461,10 +468,7 @@ fn melting_block_flows_and_the_rest_stays_put() {
         .copied()
         .filter(|&a| p.kind[a] == Kind::Solid)
         .collect();
-    let melted: u64 = records
-        .iter()
-        .map(|r| r["thermal_melted"].as_u64().unwrap())
-        .sum();
+    let melted: u64 = records.iter().map(|r| r.thermal_melted as u64).sum();
     let dx = sim.scene.dx;
     let moved = |a: usize| (p.x[a] - x0[a]).norm();
     let mean_drop = molten.iter().map(|&a| x0[a][1] - p.x[a][1]).sum::<f64>() / molten.len() as f64;
@@ -570,10 +574,7 @@ temperature = 250.0
     );
     let mut sim = Simulation::<2>::new(scene).unwrap();
     let records = run(&mut sim);
-    let solidified: u64 = records
-        .iter()
-        .map(|r| r["thermal_solidified"].as_u64().unwrap())
-        .sum();
+    let solidified: u64 = records.iter().map(|r| r.thermal_solidified as u64).sum();
     let p = &sim.particles;
     let fl = sim.thermal.as_ref().unwrap().liquid_fraction(p);
     let frozen: Vec<usize> = (0..p.len())

@@ -209,18 +209,24 @@ pub fn ppe_step<const D: usize>(n: usize, solver: &str) -> Result<PpeRow, crate:
     let mut sim = crate::sim::Simulation::<D>::new(scene)?;
     sim.step_once()?;
     let r = sim.step_once()?;
-    let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    let fluid = r.fluid.as_ref();
+    let projection = fluid.and_then(|f| match &f.details {
+        Some(crate::fluid::SchemeDetails::Projection(p)) => Some(p),
+        _ => None,
+    });
+    let p =
+        |f: fn(&crate::fluid::projection::ProjectionReport) -> f64| projection.map_or(f64::NAN, f);
     Ok(PpeRow {
         dim: D,
         solver: solver.to_string(),
-        unknowns: r["unknowns"].as_u64().unwrap_or(0) as usize,
-        nnz: r["nnz"].as_u64().unwrap_or(0) as usize,
-        neighbours_s: f("wall_neighbours_s"),
-        assembly_s: f("wall_assembly_s"),
-        solve_s: f("wall_solve_s"),
-        setup_s: f("wall_solve_setup_s"),
-        iterations: r["iterations"].as_u64().unwrap_or(0),
-        residual: f("residual"),
+        unknowns: projection.map_or(0, |p| p.unknowns),
+        nnz: projection.map_or(0, |p| p.nnz),
+        neighbours_s: r.wall_neighbours_s,
+        assembly_s: p(|p| p.wall_assembly_s),
+        solve_s: p(|p| p.wall_solve_s),
+        setup_s: p(|p| p.wall_solve_setup_s),
+        iterations: fluid.map_or(0, |f| f.iterations as u64),
+        residual: p(|p| p.residual),
     })
 }
 
@@ -319,17 +325,18 @@ pub fn thermal_step<const D: usize>(
     let mut sim = crate::sim::Simulation::<D>::new(scene)?;
     sim.step_once()?;
     let r = sim.step_once()?;
-    let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    let th = r.thermal.as_ref();
+    let f = |f: fn(&crate::thermal::ThermalReport) -> f64| th.map_or(f64::NAN, f);
     Ok(ThermalRow {
         dim: D,
         solver: solver.to_string(),
-        unknowns: r["thermal_unknowns"].as_u64().unwrap_or(0) as usize,
-        terms_s: f("wall_thermal_terms_s"),
-        assembly_s: f("wall_thermal_assemble_s"),
-        solve_s: f("wall_thermal_solve_s"),
-        step_s: f("wall_thermal_s"),
-        nonlinear_iterations: r["thermal_nonlinear_iterations"].as_u64().unwrap_or(0),
-        linear_iterations: r["thermal_linear_iterations"].as_u64().unwrap_or(0),
+        unknowns: th.map_or(0, |t| t.thermal_unknowns),
+        terms_s: f(|t| t.wall_thermal_terms_s),
+        assembly_s: f(|t| t.wall_thermal_assemble_s),
+        solve_s: f(|t| t.wall_thermal_solve_s),
+        step_s: f(|t| t.wall_thermal_s),
+        nonlinear_iterations: th.map_or(0, |t| t.thermal_nonlinear_iterations as u64),
+        linear_iterations: th.map_or(0, |t| t.thermal_linear_iterations as u64),
     })
 }
 
@@ -426,15 +433,16 @@ rolling_friction = 0.05
     };
     for _ in 0..steps {
         let r = sim.step_once()?;
-        let f = |k: &str| r[k].as_f64().unwrap_or(0.0);
-        row.grains = r["dem_grains"].as_u64().unwrap_or(0) as usize;
-        row.contacts = r["dem_contacts"].as_u64().unwrap_or(0) as usize;
-        row.substeps += r["dem_substeps"].as_u64().unwrap_or(0) as usize;
-        row.neighbours_s += f("wall_neighbours_s");
-        row.slots_s += f("wall_dem_slots_s");
-        row.forces_s += f("wall_dem_forces_s");
-        row.dem_s += f("wall_dem_s");
-        row.total_s += f("wall_step_s");
+        row.neighbours_s += r.wall_neighbours_s;
+        row.total_s += r.wall_step_s;
+        if let Some(d) = &r.dem {
+            row.grains = d.dem_grains;
+            row.contacts = d.dem_contacts;
+            row.substeps += d.dem_substeps;
+            row.slots_s += d.wall_dem_slots_s;
+            row.forces_s += d.wall_dem_forces_s;
+            row.dem_s += d.wall_dem_s;
+        }
     }
     Ok(row)
 }

@@ -174,13 +174,13 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
             let mut sums = [0.0f64; 4];
             while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
                 let r = sim.step_once()?;
-                for (s, k) in sums.iter_mut().zip([
-                    "wall_neighbours_s",
-                    "wall_assembly_s",
-                    "wall_solve_s",
-                    "wall_rest_s",
-                ]) {
-                    *s += r[k].as_f64().unwrap_or(0.0);
+                sums[0] += r.wall_neighbours_s;
+                if let Some(crate::fluid::SchemeDetails::Projection(p)) =
+                    r.fluid.as_ref().and_then(|f| f.details.as_ref())
+                {
+                    sums[1] += p.wall_assembly_s;
+                    sums[2] += p.wall_solve_s;
+                    sums[3] += p.wall_rest_s;
                 }
             }
             table_line!(

@@ -25,7 +25,7 @@
 //! single spheres makes it, no Ergun/Di Felice hindrance), grains smaller than or as large as the
 //! spacing; a grain with less than 30 % of its support in fluid feels nothing.
 
-use crate::dem::{Dem, DemError, ExternalLoad};
+use crate::dem::{Dem, DemError, DemReport, ExternalLoad};
 use crate::fluid::FluidCore;
 use crate::models::Loads;
 use crate::operators::Pairs;
@@ -147,7 +147,7 @@ pub fn step<const D: usize>(
     pairs: &Pairs<D>,
     dt: f64,
     loads: &mut Loads<D>,
-) -> Result<serde_json::Value, DemError> {
+) -> Result<DemReport, DemError> {
     let fields = FluidFields {
         rho0: &fluid.rho0,
         mu: &fluid.mu,

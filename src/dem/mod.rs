@@ -42,6 +42,7 @@ use crate::setup::{SceneError, Setup};
 use contact::{PairLaw, V3};
 use pairs::{PairOut, PairSlot};
 use rayon::prelude::*;
+use serde::Serialize;
 use std::time::Instant;
 
 /// A load on a grain from outside the DEM for one scene step, held over its sub-steps: a force
@@ -54,6 +55,30 @@ pub struct ExternalLoad<const D: usize> {
     pub beta: f64,
     /// Velocity the drag pulls toward [m/s].
     pub velocity: Vector<D>,
+}
+
+/// What one DEM step reports (the keys of the step's diagnostics record).
+#[derive(Debug, Clone, Serialize)]
+pub struct DemReport {
+    /// Solid fraction of the bed's core (the grains' bounding box shrunk by two diameters).
+    pub dem_packing_fraction: f64,
+    /// DEM sub-steps and their length [s].
+    pub dem_substeps: usize,
+    pub dem_dt: f64,
+    /// Grains moved and contacts summed over the sub-steps' force evaluations.
+    pub dem_grains: usize,
+    pub dem_contacts: usize,
+    /// Largest overlap over the grain diameter.
+    pub dem_max_overlap_ratio: f64,
+    /// Kinetic energy of the grains (translation and rotation) [J].
+    pub dem_kinetic_energy: f64,
+    /// Grains with an external (fluid) load and the sum of their mean drag [N].
+    pub dem_immersed_grains: usize,
+    pub dem_fluid_drag: Vec<f64>,
+    /// Phase times [s]: contact candidates, forces, the whole DEM step.
+    pub wall_dem_slots_s: f64,
+    pub wall_dem_forces_s: f64,
+    pub wall_dem_s: f64,
 }
 
 /// Why a DEM step failed.
@@ -309,7 +334,7 @@ impl<const D: usize> Dem<D> {
         pairs: &Pairs<D>,
         dt: f64,
         external: Option<&[Option<ExternalLoad<D>>]>,
-    ) -> Result<serde_json::Value, DemError> {
+    ) -> Result<DemReport, DemError> {
         let t0 = Instant::now();
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
         self.external_loads = match external {
@@ -461,20 +486,20 @@ impl<const D: usize> Dem<D> {
         } else {
             f64::NAN
         };
-        Ok(serde_json::json!({
-            "dem_packing_fraction": packing,
-            "dem_substeps": substeps,
-            "dem_dt": h,
-            "dem_grains": grains.len(),
-            "dem_contacts": contacts_total,
-            "dem_max_overlap_ratio": max_overlap,
-            "dem_kinetic_energy": kinetic,
-            "dem_immersed_grains": immersed,
-            "dem_fluid_drag": drag_total.iter().copied().collect::<Vec<f64>>(),
-            "wall_dem_slots_s": slots_s,
-            "wall_dem_forces_s": forces_s,
-            "wall_dem_s": t0.elapsed().as_secs_f64(),
-        }))
+        Ok(DemReport {
+            dem_packing_fraction: packing,
+            dem_substeps: substeps,
+            dem_dt: h,
+            dem_grains: grains.len(),
+            dem_contacts: contacts_total,
+            dem_max_overlap_ratio: max_overlap,
+            dem_kinetic_energy: kinetic,
+            dem_immersed_grains: immersed,
+            dem_fluid_drag: drag_total.iter().copied().collect(),
+            wall_dem_slots_s: slots_s,
+            wall_dem_forces_s: forces_s,
+            wall_dem_s: t0.elapsed().as_secs_f64(),
+        })
     }
 
     /// The external load on particle `a` in the last step, if it is a loaded grain.

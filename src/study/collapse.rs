@@ -197,7 +197,7 @@ pub fn run(base: &Scene, aspect: f64, stop: &AtomicBool) -> Result<CollapseRow, 
     let mut settled = false;
     while sim.t < t_end * (1.0 - 1e-12) && !stop.load(Ordering::Relaxed) {
         let r = sim.step_once()?;
-        let ke = r["dem_kinetic_energy"].as_f64().unwrap_or(f64::INFINITY);
+        let ke = r.dem.map_or(f64::INFINITY, |d| d.dem_kinetic_energy);
         if sim.t > 2.0 * fall && ke < rest {
             settled = true;
             break;

@@ -126,13 +126,14 @@ pub fn run_measured<const D: usize>(
         }
         match sim.step_once() {
             Ok(record) => {
-                let get = |k: &str| record[k].as_f64().unwrap_or(0.0);
-                iterations += get("iterations");
-                rho_max = rho_max.max(get("density_error_max"));
-                rho_mean += get("density_error_mean");
-                div_mean += get("divergence_mean");
-                if label.is_empty() {
-                    label = record["scheme"].as_str().unwrap_or_default().to_string();
+                if let Some(f) = &record.fluid {
+                    iterations += f.iterations as f64;
+                    rho_max = rho_max.max(f.density_error_max);
+                    rho_mean += f.density_error_mean;
+                    div_mean += f.divergence_mean;
+                    if label.is_empty() {
+                        label.clone_from(&f.scheme);
+                    }
                 }
                 if let Some(a) = &mut accuracy {
                     a.observe(&sim);

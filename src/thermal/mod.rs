@@ -69,6 +69,7 @@ use enthalpy::Phase;
 use isph_solvers::LinearSolver;
 use paths::PairPaths;
 use rayon::prelude::*;
+use serde::Serialize;
 use spec::Face;
 use sprs::CsMat;
 use std::time::Instant;
@@ -76,6 +77,44 @@ use terms::{FaceLoad, Plane, Surface, Term};
 
 /// Stefan–Boltzmann constant σ [W/(m²·K⁴)] (CODATA 2018, exact).
 pub const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
+
+/// What one thermal step reports (the keys of the step's diagnostics record).
+#[derive(Debug, Clone, Serialize)]
+#[allow(non_snake_case)]
+pub struct ThermalReport {
+    /// Linear solver and unknowns.
+    pub thermal_solver: String,
+    pub thermal_unknowns: usize,
+    /// Newton iterations, whether they converged, and the last correction as a temperature [K].
+    pub thermal_nonlinear_iterations: usize,
+    pub thermal_converged: bool,
+    pub thermal_residual_K: f64,
+    /// Linear iterations over the step, the last solve's relative residual and reuse of its
+    /// symbolic analysis and factor.
+    pub thermal_linear_iterations: usize,
+    pub thermal_linear_residual: f64,
+    pub thermal_reused_symbolic: bool,
+    pub thermal_reused_factor: bool,
+    /// Heat gained and lost across the boundaries, the change of stored enthalpy [J (per metre in
+    /// 2-D)] and the energy balance (stored − net) / scale.
+    pub thermal_heat_in: f64,
+    pub thermal_heat_out: f64,
+    pub thermal_stored_change: f64,
+    pub thermal_energy_balance: f64,
+    /// Temperature range of the unknowns [K] and the molten volume [m^D].
+    pub thermal_t_min: f64,
+    pub thermal_t_max: f64,
+    pub thermal_liquid_volume: f64,
+    /// Particles that changed kind this step, and those fully molten at some step.
+    pub thermal_melted: usize,
+    pub thermal_molten_once: usize,
+    pub thermal_solidified: usize,
+    /// Phase times [s]: terms, assembly, solves, the whole step.
+    pub wall_thermal_terms_s: f64,
+    pub wall_thermal_assemble_s: f64,
+    pub wall_thermal_solve_s: f64,
+    pub wall_thermal_s: f64,
+}
 
 /// Why a thermal step failed.
 #[derive(Debug, thiserror::Error)]
@@ -314,7 +353,7 @@ impl<const D: usize> Thermal<D> {
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         dt: f64,
-    ) -> Result<serde_json::Value, ThermalError> {
+    ) -> Result<ThermalReport, ThermalError> {
         let t_start = Instant::now();
         let n = parts.len();
         let theta = self.spec.theta;
@@ -465,31 +504,31 @@ impl<const D: usize> Thermal<D> {
             });
         let fl = self.liquid_fraction(parts);
         let liquid: f64 = unknowns.iter().map(|&a| fl[a] * volume[a]).sum();
-        Ok(serde_json::json!({
-            "thermal_solver": self.solver.name(),
-            "thermal_unknowns": unknowns.len(),
-            "thermal_nonlinear_iterations": iterations,
-            "thermal_converged": converged,
-            "thermal_residual_K": residual_t,
-            "thermal_linear_iterations": linear_iterations,
-            "thermal_linear_residual": last_stats.residual,
-            "thermal_reused_symbolic": last_stats.reused_symbolic,
-            "thermal_reused_factor": last_stats.reused_factor,
-            "thermal_heat_in": heat.gained,
-            "thermal_heat_out": heat.lost,
-            "thermal_stored_change": stored,
-            "thermal_energy_balance": imbalance,
-            "thermal_t_min": t_min,
-            "thermal_t_max": t_max,
-            "thermal_liquid_volume": liquid,
-            "thermal_melted": melted,
-            "thermal_molten_once": self.molten_once.iter().filter(|&&m| m).count(),
-            "thermal_solidified": solidified,
-            "wall_thermal_terms_s": t_terms,
-            "wall_thermal_assemble_s": t_assemble,
-            "wall_thermal_solve_s": t_solve,
-            "wall_thermal_s": t_start.elapsed().as_secs_f64(),
-        }))
+        Ok(ThermalReport {
+            thermal_solver: self.solver.name(),
+            thermal_unknowns: unknowns.len(),
+            thermal_nonlinear_iterations: iterations,
+            thermal_converged: converged,
+            thermal_residual_K: residual_t,
+            thermal_linear_iterations: linear_iterations,
+            thermal_linear_residual: last_stats.residual,
+            thermal_reused_symbolic: last_stats.reused_symbolic,
+            thermal_reused_factor: last_stats.reused_factor,
+            thermal_heat_in: heat.gained,
+            thermal_heat_out: heat.lost,
+            thermal_stored_change: stored,
+            thermal_energy_balance: imbalance,
+            thermal_t_min: t_min,
+            thermal_t_max: t_max,
+            thermal_liquid_volume: liquid,
+            thermal_melted: melted,
+            thermal_molten_once: self.molten_once.iter().filter(|&&m| m).count(),
+            thermal_solidified: solidified,
+            wall_thermal_terms_s: t_terms,
+            wall_thermal_assemble_s: t_assemble,
+            wall_thermal_solve_s: t_solve,
+            wall_thermal_s: t_start.elapsed().as_secs_f64(),
+        })
     }
 
     /// The Jacobian of one nonlinear iteration (rows: the unknown particles), symmetric positive

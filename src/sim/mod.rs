@@ -2,6 +2,12 @@
 //! applies the stop rules and hands frames and diagnostics to observers (which write files and
 //! show progress; the physics writes nothing itself).
 
+mod outcome;
+mod record;
+
+pub use outcome::{Discard, Observer, RunOutcome, Status};
+pub use record::StepRecord;
+
 use crate::coupling::grain_fluid;
 use crate::coupling::grain_heat::{GasGap, GrainHeat};
 use crate::dem::Dem;
@@ -11,7 +17,7 @@ use crate::kernel::Kernel;
 use crate::models::{BodyForce, Loads};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::operators::Pairs;
-use crate::output::{Frame, OutputError, merge_report};
+use crate::output::{Frame, OutputError};
 use crate::particles::Particles;
 use crate::scene::{Scene, SceneError};
 use crate::thermal::Thermal;
@@ -79,67 +85,6 @@ pub enum SimError {
         /// Step.
         step: u64,
     },
-}
-
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Status {
-    /// Reached `t_end` or `max_steps`.
-    Completed,
-    /// Stopped by the stop flag (Ctrl-C).
-    Interrupted,
-    /// Stopped by a stop rule; the message says which, where and when.
-    Failed(String),
-}
-
-impl Status {
-    /// `completed`, `interrupted` or `failed`.
-    pub fn label(&self) -> &'static str {
-        match self {
-            Status::Completed => "completed",
-            Status::Interrupted => "interrupted",
-            Status::Failed(_) => "failed",
-        }
-    }
-}
-
-/// Summary of a finished run.
-#[derive(Debug, Clone)]
-pub struct RunOutcome {
-    /// How it ended.
-    pub status: Status,
-    /// Steps taken.
-    pub steps: u64,
-    /// Simulated time reached [s].
-    pub t: f64,
-    /// Wall time [s].
-    pub wall_s: f64,
-    /// Frames handed to the observer.
-    pub frames: u64,
-    /// Lone fluid particles taken out after leaving the domain.
-    pub removed: usize,
-}
-
-/// Receives what a run produces. Errors stop the run.
-pub trait Observer {
-    /// A particle frame (the initial state, every output interval, and the last state).
-    fn frame(&mut self, frame: &Frame) -> Result<(), OutputError>;
-    /// The diagnostics record of one step.
-    fn step(&mut self, t: f64, record: &serde_json::Value) -> Result<(), OutputError>;
-    /// Progress after each step.
-    fn progress(&mut self, _t: f64, _dt: f64, _t_end: f64, _step: u64) {}
-}
-
-/// An observer that keeps nothing (for tests and benchmarks).
-pub struct Discard;
-
-impl Observer for Discard {
-    fn frame(&mut self, _: &Frame) -> Result<(), OutputError> {
-        Ok(())
-    }
-    fn step(&mut self, _: f64, _: &serde_json::Value) -> Result<(), OutputError> {
-        Ok(())
-    }
 }
 
 /// State and modules of one run in `D` dimensions.
@@ -333,24 +278,25 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Takes one step of the length [`Simulation::next_dt`] chooses.
-    pub fn step_once(&mut self) -> Result<serde_json::Value, SimError> {
+    pub fn step_once(&mut self) -> Result<StepRecord, SimError> {
         let dt = self.next_dt();
         self.advance(dt)
     }
 
     /// One time step: neighbour search once, then every enabled module in order.
-    pub fn advance(&mut self, dt: f64) -> Result<serde_json::Value, SimError> {
+    pub fn advance(&mut self, dt: f64) -> Result<StepRecord, SimError> {
         let t0 = Instant::now();
         self.neighbours = NeighbourList::build(&self.particles.x, self.list_radius(), &self.domain);
         let t_nb = t0.elapsed().as_secs_f64();
-        let mut record = serde_json::json!({
-            "step": self.step + 1,
-            "t": self.t + dt,
-            "dt": dt,
-            "particles": self.particles.len(),
-            "neighbour_entries": self.neighbours.entries(),
-            "wall_neighbours_s": t_nb,
-        });
+        let mut record = StepRecord {
+            step: self.step + 1,
+            t: self.t + dt,
+            dt,
+            particles: self.particles.len(),
+            neighbour_entries: self.neighbours.entries(),
+            wall_neighbours_s: t_nb,
+            ..StepRecord::default()
+        };
         // The pairs hold the start-of-step positions, which the fluid step itself moves; the
         // thermal step uses them too (heat flows over the step's neighbour geometry).
         let x0 = self.particles.x.clone();
@@ -378,19 +324,16 @@ impl<const D: usize> Simulation<D> {
                 None => dem.step(&mut self.particles, &pairs, dt, None),
             }
             .map_err(|source| SimError::Dem { t: self.t, source })?;
-            merge_report(&mut record, report);
+            record.dem = Some(report);
         }
         if let Some(fluid) = &mut self.fluid {
-            let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt)?;
-            // A struct of numbers and strings always serialises.
-            let report = serde_json::to_value(report).expect("a fluid report serialises");
-            merge_report(&mut record, report);
+            record.fluid = Some(fluid.step(&mut self.particles, &pairs, &self.loads, dt)?);
         }
         if let Some(thermal) = &mut self.thermal {
             let report = thermal
                 .step(&mut self.particles, &pairs, dt)
                 .map_err(|source| SimError::Thermal { t: self.t, source })?;
-            merge_report(&mut record, report);
+            record.thermal = Some(report);
         }
         for x in &mut self.particles.x {
             self.domain.wrap(x);
@@ -400,10 +343,10 @@ impl<const D: usize> Simulation<D> {
         let removed = self.remove_lone_escapers();
         self.removed += removed;
         if self.removed > 0 {
-            record["removed_particles"] = serde_json::json!(self.removed);
+            record.removed_particles = Some(self.removed);
         }
         self.check_state()?;
-        record["wall_step_s"] = serde_json::json!(t0.elapsed().as_secs_f64());
+        record.wall_step_s = t0.elapsed().as_secs_f64();
         Ok(record)
     }
 

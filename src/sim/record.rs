@@ -1,0 +1,46 @@
+//! The diagnostics record of one step: the loop's own figures and each module's typed report,
+//! written to the run file as one JSON object (the modules' keys side by side).
+
+use crate::dem::DemReport;
+use crate::fluid::FluidReport;
+use crate::thermal::ThermalReport;
+use serde::Serialize;
+
+/// What one step reports.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct StepRecord {
+    /// Step number (1 for the first step).
+    pub step: u64,
+    /// Simulated time at the end of the step [s].
+    pub t: f64,
+    /// Step length [s].
+    pub dt: f64,
+    /// Particles (all kinds).
+    pub particles: usize,
+    /// Entries of the step's neighbour list.
+    pub neighbour_entries: usize,
+    /// Wall time of the neighbour search [s].
+    pub wall_neighbours_s: f64,
+    /// The DEM's report, when the scene has `[dem]`.
+    #[serde(flatten)]
+    pub dem: Option<DemReport>,
+    /// The fluid's report, when the scene has `[fluid]`.
+    #[serde(flatten)]
+    pub fluid: Option<FluidReport>,
+    /// The thermal module's report, when the scene has `[thermal]`.
+    #[serde(flatten)]
+    pub thermal: Option<ThermalReport>,
+    /// Lone fluid particles taken out of the run so far (only once there are some).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub removed_particles: Option<usize>,
+    /// Wall time of the whole step [s].
+    pub wall_step_s: f64,
+}
+
+impl StepRecord {
+    /// The record as the JSON object the run file holds (keys sorted).
+    pub fn to_json(&self) -> serde_json::Value {
+        // A struct of numbers, strings and flags always serialises.
+        serde_json::to_value(self).expect("a step record serialises")
+    }
+}
