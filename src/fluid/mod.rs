@@ -180,6 +180,21 @@ impl<const D: usize> Fluid<D> {
         self.scheme.sound_speed()
     }
 
+    /// The per-particle fields the fluid writes to frames: `free_surface` (1 on the flagged
+    /// particles of the last step), once a step has flagged `n` particles.
+    pub fn frame_fields(&self, n: usize) -> Vec<(String, Vec<f64>)> {
+        if self.core.surface.len() != n {
+            return Vec::new();
+        }
+        let flags = self
+            .core
+            .surface
+            .iter()
+            .map(|&s| if s { 1.0 } else { 0.0 })
+            .collect();
+        vec![("free_surface".to_string(), flags)]
+    }
+
     /// Largest fluid speed [m/s].
     pub fn max_speed(parts: &Particles<D>) -> f64 {
         (0..parts.len())

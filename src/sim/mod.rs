@@ -202,32 +202,12 @@ impl<const D: usize> Simulation<D> {
     /// The per-particle fields the modules add to a frame (surface flags, temperature …).
     fn module_fields(&self) -> Vec<(String, Vec<f64>)> {
         let mut extra = Vec::new();
-        if let Some(fluid) = &self.fluid
-            && fluid.core.surface.len() == self.particles.len()
-        {
-            let flags = fluid
-                .core
-                .surface
-                .iter()
-                .map(|&s| if s { 1.0 } else { 0.0 })
-                .collect();
-            extra.push(("free_surface".to_string(), flags));
+        if let Some(fluid) = &self.fluid {
+            extra.extend(fluid.frame_fields(self.particles.len()));
         }
         if let Some(thermal) = &self.thermal {
-            extra.push(("temperature".to_string(), thermal.temperature.clone()));
-            extra.push((
-                "liquid_fraction".to_string(),
-                thermal.liquid_fraction(&self.particles),
-            ));
-            if self.dem.is_some() {
-                // Flux grains (0) and what has been molten slag at some step (1).
-                let molten = thermal
-                    .molten_once
-                    .iter()
-                    .map(|&m| if m { 1.0 } else { 0.0 })
-                    .collect();
-                extra.push(("molten_once".to_string(), molten));
-            }
+            // With grains, the flux that has been molten slag at some step is told apart.
+            extra.extend(thermal.frame_fields(&self.particles, self.dem.is_some()));
         }
         extra
     }

@@ -276,6 +276,25 @@ impl<const D: usize> Thermal<D> {
             .expect("active particles have a phase")
     }
 
+    /// The per-particle fields the thermal module writes to frames: `temperature`,
+    /// `liquid_fraction` and, with `molten_once`, the flag of what has been fully molten at some
+    /// step (1; re-solidified slag among flux grains).
+    pub fn frame_fields(&self, parts: &Particles<D>, molten_once: bool) -> Vec<(String, Vec<f64>)> {
+        let mut fields = vec![
+            ("temperature".to_string(), self.temperature.clone()),
+            ("liquid_fraction".to_string(), self.liquid_fraction(parts)),
+        ];
+        if molten_once {
+            let molten = self
+                .molten_once
+                .iter()
+                .map(|&m| if m { 1.0 } else { 0.0 })
+                .collect();
+            fields.push(("molten_once".to_string(), molten));
+        }
+        fields
+    }
+
     /// Liquid fraction per particle (NaN where inactive).
     pub fn liquid_fraction(&self, parts: &Particles<D>) -> Vec<f64> {
         (0..parts.len())
