@@ -60,7 +60,49 @@ impl Kind {
 /// Vector type of a `D`-dimensional particle quantity.
 pub type Vector<const D: usize> = SVector<f64, D>;
 
+/// The fluid module's per-particle state (empty without `[fluid]`).
+#[derive(Debug, Clone, Default)]
+pub struct FluidColumns {
+    /// Rest density ρ0 of the particle's material [kg/m³].
+    pub rho0: Vec<f64>,
+    /// Dynamic viscosity μ of the particle's material [Pa s].
+    pub mu: Vec<f64>,
+    /// Free-surface flag of the last step.
+    pub surface: Vec<bool>,
+}
+
+/// The DEM's per-particle state (empty without `[dem]`).
+#[derive(Debug, Clone, Default)]
+pub struct DemColumns {
+    /// Contact radius [m]: d/2 for grains, Δx/2 for walls and solids, 0 for the rest.
+    pub radius: Vec<f64>,
+    /// Moment of inertia of a grain [kg m²].
+    pub inertia: Vec<f64>,
+    /// Angular velocity [rad/s] (three components in 2-D too: discs turn about z).
+    pub omega: Vec<SVector<f64, 3>>,
+}
+
+/// The thermal module's per-particle state (empty without `[thermal]`).
+#[derive(Debug, Clone, Default)]
+pub struct ThermalColumns {
+    /// The particle is in the thermal system (its material has a thermal entry).
+    pub active: Vec<bool>,
+    /// Reservoir particle (fixed temperature).
+    pub fixed: Vec<bool>,
+    /// Volumetric heat source [W/m³].
+    pub power: Vec<f64>,
+    /// Specific enthalpy [J/kg] (NaN where inactive).
+    pub enthalpy: Vec<f64>,
+    /// Temperature [K] (NaN where inactive).
+    pub temperature: Vec<f64>,
+    /// Fully molten (f_l = 1) at some step: solid again, it is re-solidified slag.
+    pub molten_once: Vec<bool>,
+}
+
 /// Particle arrays. Index `i` is the particle id for the whole run (particles are never reordered).
+/// The physics modules keep their per-particle state here too ([`FluidColumns`], [`DemColumns`],
+/// [`ThermalColumns`], filled when a module is set up), so that a copy, an appended particle or a
+/// checkpoint covers every module in one place.
 #[derive(Debug, Clone, Default)]
 pub struct Particles<const D: usize> {
     /// Positions [m].
@@ -79,6 +121,12 @@ pub struct Particles<const D: usize> {
     pub material: Vec<u16>,
     /// Index into the scene's bodies (the body that created the particle).
     pub body: Vec<u16>,
+    /// The fluid module's state.
+    pub fluid: FluidColumns,
+    /// The DEM's state.
+    pub dem: DemColumns,
+    /// The thermal module's state.
+    pub thermal: ThermalColumns,
 }
 
 impl<const D: usize> Particles<D> {

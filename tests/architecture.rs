@@ -169,3 +169,51 @@ fn no_source_file_is_longer_than_the_contract_allows() {
         long.join(", ")
     );
 }
+
+/// Every module's per-particle state lives in `Particles` with one entry per particle, so that a
+/// copy of the particles (the last good state, a checkpoint) carries all of it.
+#[test]
+fn module_state_lives_in_the_particles_one_entry_each() {
+    use isph::scene::Scene;
+    use isph::sim::Simulation;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let grains_in_water = Scene::load(&root.join("cases/dem_settling_3d.toml"), &[]).unwrap();
+    let mut sim = Simulation::<3>::new(grains_in_water).unwrap();
+    sim.step_once().unwrap();
+    let n = sim.particles.len();
+    let p = &sim.particles;
+    assert_eq!((p.fluid.rho0.len(), p.fluid.mu.len()), (n, n));
+    assert_eq!(p.fluid.surface.len(), n);
+    assert_eq!((p.dem.radius.len(), p.dem.inertia.len()), (n, n));
+    assert_eq!(p.dem.omega.len(), n);
+    assert!(
+        p.thermal.temperature.is_empty(),
+        "no [thermal], no thermal state"
+    );
+    let copy = sim.particles.clone();
+    assert_eq!(copy.dem.omega, sim.particles.dem.omega);
+
+    let melting = Scene::load(
+        &root.join("cases/melting_block_2d.toml"),
+        &["time.t_end=0.01".to_string()],
+    )
+    .unwrap();
+    let mut sim = Simulation::<2>::new(melting).unwrap();
+    sim.step_once().unwrap();
+    let n = sim.particles.len();
+    let t = &sim.particles.thermal;
+    for len in [
+        t.active.len(),
+        t.fixed.len(),
+        t.power.len(),
+        t.enthalpy.len(),
+        t.temperature.len(),
+        t.molten_once.len(),
+    ] {
+        assert_eq!(len, n);
+    }
+    assert!(
+        sim.particles.dem.radius.is_empty(),
+        "no [dem], no DEM state"
+    );
+}

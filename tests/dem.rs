@@ -329,9 +329,9 @@ initial = 400.0
     for _ in 0..20 {
         let gap = (sim.particles.x[1] - sim.particles.x[0]).norm();
         let overlap = 0.001 - gap;
-        let t0 = sim.thermal.as_ref().unwrap().temperature[1];
+        let t0 = sim.particles.thermal.temperature[1];
         let r = sim.step_once().unwrap();
-        let t1 = sim.thermal.as_ref().unwrap().temperature[1];
+        let t1 = sim.particles.thermal.temperature[1];
         assert!(overlap > 0.0, "the grain must rest on the wall");
         let h = 2.0 * (0.25e-3 * overlap).sqrt();
         let expected = 300.0 + (t0 - 300.0) / (1.0 + h * 1e-4 / (m * 800.0));
@@ -346,7 +346,7 @@ initial = 400.0
     // time scale of 290 s, so after 0.022 s it has lost about 7.6 mK.
     let gap = (sim.particles.x[1] - sim.particles.x[0]).norm();
     assert!(((0.001 - gap) / (m * 9.81 / 1000.0) - 1.0).abs() < 0.05);
-    let cooled = 400.0 - sim.thermal.as_ref().unwrap().temperature[1];
+    let cooled = 400.0 - sim.particles.thermal.temperature[1];
     assert!(cooled > 5e-3 && cooled < 1e-2, "cooled {cooled} K");
 }
 
@@ -419,13 +419,13 @@ liquid_fraction = 1.0
     let m = sim.particles.mass[1];
     let gas = isph::coupling::grain_heat::GasGap::of(sim.scene.dem.as_ref().unwrap());
     sim.step_once().unwrap();
-    assert!(sim.thermal.as_ref().unwrap().molten_once[1]);
+    assert!(sim.particles.thermal.molten_once[1]);
     let mut checked = 0;
     for _ in 0..400 {
         let gap = (sim.particles.x[1] - sim.particles.x[0]).norm();
-        let t0 = sim.thermal.as_ref().unwrap().temperature[1];
+        let t0 = sim.particles.thermal.temperature[1];
         sim.step_once().unwrap();
-        let t1 = sim.thermal.as_ref().unwrap().temperature[1];
+        let t1 = sim.particles.thermal.temperature[1];
         if t0 < 349.0 && t0 > 300.01 {
             let hc = 2.0 * 1.5 * (0.25e-3 * (0.001 - gap).max(0.0)).sqrt();
             let hg = 0.05 * isph::coupling::grain_heat::gas_factor(0.5e-3, 0.5e-3, gap, &gas);
@@ -440,7 +440,7 @@ liquid_fraction = 1.0
     }
     println!(
         "slag: {checked} solid steps checked, T {:.3} K",
-        sim.thermal.as_ref().unwrap().temperature[1]
+        sim.particles.thermal.temperature[1]
     );
     assert!(checked > 20, "only {checked} steps below T_m");
     assert_eq!(
@@ -565,7 +565,7 @@ initial = 400.0
         .find(|&a| sim.particles.kind[a] == Kind::Grain)
         .unwrap();
     let energy = |sim: &Simulation<3>| -> f64 {
-        let th = sim.thermal.as_ref().unwrap();
+        let th = &sim.particles.thermal;
         (0..sim.particles.len())
             .filter(|&a| th.active[a])
             .map(|a| {
@@ -584,13 +584,13 @@ initial = 400.0
     let r = sim.step_once().unwrap();
     let dt = r.dt;
     let expected = 300.0 + 100.0 / (1.0 + h * dt / mc);
-    let t1 = sim.thermal.as_ref().unwrap().temperature[g];
+    let t1 = sim.particles.thermal.temperature[g];
     println!("hot grain, first step: T {t1:.5} K vs Nu = 2: {expected:.5} K");
     assert!(((t1 - 300.0) / (expected - 300.0) - 1.0).abs() < 1e-4);
     while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
         sim.step_once().unwrap();
     }
-    let th = sim.thermal.as_ref().unwrap();
+    let th = &sim.particles.thermal;
     let tg = th.temperature[g];
     let warmest = (0..sim.particles.len())
         .filter(|&a| sim.particles.kind[a] == Kind::Fluid)

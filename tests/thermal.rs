@@ -128,7 +128,7 @@ power = {power}
 }
 
 fn mean_temperature(sim: &Simulation<2>) -> f64 {
-    let th = sim.thermal.as_ref().unwrap();
+    let th = &sim.particles.thermal;
     th.temperature.iter().sum::<f64>() / th.temperature.len() as f64
 }
 
@@ -139,7 +139,7 @@ fn volume_source_heats_an_insulated_block_exactly() {
     let mut sim = Simulation::<2>::new(block(10.0, 0.1, 2.0, 1e6, "")).unwrap();
     run(&mut sim);
     let expected = 500.0 + 1e6 * 2.0 / (1000.0 * 1000.0);
-    let th = sim.thermal.as_ref().unwrap();
+    let th = &sim.particles.thermal;
     for &t in &th.temperature {
         assert!((t - expected).abs() < 1e-9, "T {t} vs {expected}");
     }
@@ -360,7 +360,7 @@ temperature = 300.0
     );
     let mut sim = Simulation::<2>::new(scene).unwrap();
     run(&mut sim);
-    let th = sim.thermal.as_ref().unwrap();
+    let th = &sim.particles.thermal;
     let p = &sim.particles;
     // Column means along x.
     let mut cols: Vec<(f64, f64, usize)> = Vec::new();
@@ -423,7 +423,7 @@ fn thousandfold_explicit_step_stays_monotone() {
         let r = thermal_report(sim.step_once().unwrap());
         assert!(r.thermal_t_min >= 300.0 - 1e-9, "{r:?}");
         assert!(r.thermal_t_max <= 400.0 + 1e-9, "{r:?}");
-        let th = sim.thermal.as_ref().unwrap();
+        let th = &sim.particles.thermal;
         let p = &sim.particles;
         let row: Vec<(f64, f64)> = {
             let mut v: Vec<(f64, f64)> = (0..p.len())

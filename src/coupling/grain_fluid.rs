@@ -149,8 +149,8 @@ pub fn step<const D: usize>(
     loads: &mut Loads<D>,
 ) -> Result<DemReport, DemError> {
     let fields = FluidFields {
-        rho0: &fluid.rho0,
-        mu: &fluid.mu,
+        rho0: &parts.fluid.rho0,
+        mu: &parts.fluid.mu,
         lattice_sum: fluid.lattice_sum,
     };
     let on_grains: Vec<Option<FluidLoad<D>>> = (0..parts.len())
@@ -158,7 +158,7 @@ pub fn step<const D: usize>(
         .with_min_len(256)
         .map(|a| {
             if dem.moves(parts, a) {
-                load_on(a, 2.0 * dem.radius[a], parts, pairs, &fields)
+                load_on(a, 2.0 * parts.dem.radius[a], parts, pairs, &fields)
             } else {
                 None
             }
@@ -167,6 +167,11 @@ pub fn step<const D: usize>(
     let external: Vec<Option<ExternalLoad<D>>> =
         on_grains.iter().map(|l| l.map(|l| l.load)).collect();
     let report = dem.step(parts, pairs, dt, Some(&external))?;
+    let fields = FluidFields {
+        rho0: &parts.fluid.rho0,
+        mu: &parts.fluid.mu,
+        lattice_sum: fluid.lattice_sum,
+    };
     let mut reaction = vec![Vector::<D>::zeros(); parts.len()];
     for (g, drag) in dem.drag_reactions() {
         if let Some(load) = &on_grains[g] {

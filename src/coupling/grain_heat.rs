@@ -100,9 +100,7 @@ impl GasGap {
 /// weights V_f W_gf / Σ V_f W_gf (the same from both sides, so the pair stays symmetric).
 #[derive(Debug, Clone)]
 pub struct GrainHeat {
-    /// The DEM's contact radius per particle (grains d/2, walls and solids Δx/2, others 0).
-    pub radius: Vec<f64>,
-    /// The gas path.
+    /// The gas path (the contact radii are the DEM's, [`crate::particles::DemColumns`]).
     pub gas: GasGap,
 }
 
@@ -150,7 +148,7 @@ impl<const D: usize> PairPaths<D> for GrainHeat {
         if (ka == Kind::Grain && kb == Kind::Fluid) || (ka == Kind::Fluid && kb == Kind::Grain) {
             // Grain in a liquid: h = Nu k_f / d over π d², Nu = 2 (Re ≪ 1).
             let (g, f) = if ka == Kind::Grain { (a, b) } else { (b, a) };
-            let d = 2.0 * self.radius[g];
+            let d = 2.0 * parts.dem.radius[g];
             let sum = fluid_sum[g];
             if sum <= 0.0 || d <= 0.0 {
                 return Some((0.0, 0.0));
@@ -162,13 +160,14 @@ impl<const D: usize> PairPaths<D> for GrainHeat {
             ));
         }
         let sphere = |i: usize| {
-            self.radius[i] > 0.0 && matches!(parts.kind[i], Kind::Grain | Kind::Wall | Kind::Solid)
+            parts.dem.radius[i] > 0.0
+                && matches!(parts.kind[i], Kind::Grain | Kind::Wall | Kind::Solid)
         };
         if !(sphere(a) && sphere(b)) {
             return None;
         }
         // Contact spot (× k̄ in the thermal conductance) and gas lens.
-        let (ra, rb) = (self.radius[a], self.radius[b]);
+        let (ra, rb) = (parts.dem.radius[a], parts.dem.radius[b]);
         let gas = if self.gas.conductivity > 0.0 {
             self.gas.conductivity * gas_factor(ra, rb, r, &self.gas)
         } else {

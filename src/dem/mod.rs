@@ -37,7 +37,7 @@ pub mod spec;
 pub use spec::{DemMaterial, DemSpec, check_lines, grain_mass};
 
 use crate::operators::Pairs;
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::{DemColumns, Kind, Particles, Vector};
 use crate::setup::{SceneError, Setup};
 use contact::{PairLaw, V3};
 use pairs::{PairOut, PairSlot};
@@ -104,12 +104,6 @@ pub const MAX_STEPS_PER_LIST: usize = 50;
 
 /// The DEM module.
 pub struct Dem<const D: usize> {
-    /// Contact radius per particle (grains: d/2, walls and solids: Δx/2, others 0).
-    pub radius: Vec<f64>,
-    /// Moment of inertia per grain [kg m²] (0 elsewhere).
-    pub inertia: Vec<f64>,
-    /// Angular velocity [rad/s] (z only in 2-D).
-    pub omega: Vec<V3>,
     /// External force per particle [N], added every sub-step (arc pressure and other scene models).
     pub external_force: Vec<Vector<D>>,
     /// The grains of the last step, in order.
@@ -164,16 +158,17 @@ fn unit_random(seed: u64) -> f64 {
 /// in it over its volume (exact in the mean for a region many diameters across).
 pub fn packing_fraction<const D: usize>(
     parts: &Particles<D>,
-    dem: &Dem<D>,
     min: &Vector<D>,
     max: &Vector<D>,
 ) -> f64 {
     use std::f64::consts::PI;
     let inside = |x: &Vector<D>| (0..D).all(|k| x[k] >= min[k] && x[k] < max[k]);
     let solid: f64 = (0..parts.len())
-        .filter(|&a| parts.kind[a] == Kind::Grain && dem.radius[a] > 0.0 && inside(&parts.x[a]))
+        .filter(|&a| {
+            parts.kind[a] == Kind::Grain && parts.dem.radius[a] > 0.0 && inside(&parts.x[a])
+        })
         .map(|a| {
-            let r = dem.radius[a];
+            let r = parts.dem.radius[a];
             if D == 2 {
                 PI * r * r
             } else {
@@ -273,10 +268,12 @@ impl<const D: usize> Dem<D> {
             }
             None => (reach, 0.0),
         };
-        Ok(Dem {
+        parts.dem = DemColumns {
             radius,
             inertia,
             omega: vec![V3::zeros(); n],
+        };
+        Ok(Dem {
             external_force: vec![Vector::<D>::zeros(); n],
             grain_ids: Vec::new(),
             pair_start: Vec::new(),
@@ -361,7 +358,7 @@ impl<const D: usize> Dem<D> {
         // The full list (radius 2h) holds ~75 particles in 3-D, the shell ~20.
         let r_min = grains
             .iter()
-            .map(|&a| self.radius[a])
+            .map(|&a| parts.dem.radius[a])
             .fold(f64::INFINITY, f64::min);
         let mut t_slots = Instant::now();
         self.refresh_slots(&grains, parts, pairs);
@@ -393,7 +390,7 @@ impl<const D: usize> Dem<D> {
                 .x
                 .par_iter_mut()
                 .zip(parts.v.par_iter_mut())
-                .zip(self.omega.par_iter_mut())
+                .zip(parts.dem.omega.par_iter_mut())
                 .zip(half.par_iter_mut())
                 .enumerate()
                 .with_min_len(2048)
@@ -438,7 +435,7 @@ impl<const D: usize> Dem<D> {
             parts
                 .v
                 .par_iter_mut()
-                .zip(self.omega.par_iter_mut())
+                .zip(parts.dem.omega.par_iter_mut())
                 .zip(half.par_iter())
                 .enumerate()
                 .with_min_len(2048)
@@ -470,7 +467,7 @@ impl<const D: usize> Dem<D> {
         // Packing of the bed's core: the grains' bounding box shrunk by two diameters on each side.
         let d_max = grains
             .iter()
-            .map(|&a| 2.0 * self.radius[a])
+            .map(|&a| 2.0 * parts.dem.radius[a])
             .fold(0.0, f64::max);
         let (mut lo, mut hi) = (
             Vector::<D>::repeat(f64::INFINITY),
@@ -482,7 +479,7 @@ impl<const D: usize> Dem<D> {
         }
         let (lo, hi) = (lo.add_scalar(2.0 * d_max), hi.add_scalar(-2.0 * d_max));
         let packing = if (0..D).all(|k| hi[k] > lo[k]) {
-            packing_fraction(parts, self, &lo, &hi)
+            packing_fraction(parts, &lo, &hi)
         } else {
             f64::NAN
         };
@@ -525,7 +522,7 @@ impl<const D: usize> Dem<D> {
             .filter(|&a| self.moves(parts, a))
             .map(|a| {
                 0.5 * parts.mass[a] * parts.v[a].norm_squared()
-                    + 0.5 * self.inertia[a] * self.omega[a].norm_squared()
+                    + 0.5 * parts.dem.inertia[a] * parts.dem.omega[a].norm_squared()
             })
             .sum()
     }

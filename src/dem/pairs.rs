@@ -37,17 +37,16 @@ pub(super) fn from3<const D: usize>(v: &V3) -> Vector<D> {
 }
 
 impl<const D: usize> Dem<D> {
-    /// The law of a contact of grain `a` with partner `b` (a grain of the same law, or a fixed
-    /// particle: m* = m, R* = R_a, dashpots × √2).
-    pub(super) fn contact_law(&self, a: usize, b_is_grain: bool, rb: f64) -> PairLaw {
+    /// The law of a contact of grain `a` (radius `ra`) with partner `b` (a grain of the same law
+    /// and radius `rb`, or a fixed particle: m* = m, R* = R_a, dashpots × √2).
+    pub(super) fn contact_law(&self, a: usize, ra: f64, b_is_grain: bool, rb: f64) -> PairLaw {
         let (mut law, _) = self.laws[a].expect("grains have a law");
         if b_is_grain {
-            let ra = self.radius[a];
             law.reduced_radius = ra * rb / (ra + rb);
         } else {
             law.eta_n *= std::f64::consts::SQRT_2;
             law.eta_t *= std::f64::consts::SQRT_2;
-            law.reduced_radius = self.radius[a];
+            law.reduced_radius = ra;
         }
         law
     }
@@ -84,7 +83,7 @@ impl<const D: usize> Dem<D> {
                         f += o.force;
                         m += o.torque_i;
                         count += 1;
-                        worst = worst.max(o.overlap / (2.0 * this.radius[a]));
+                        worst = worst.max(o.overlap / (2.0 * parts.dem.radius[a]));
                     }
                 }
                 for &p in &this.reverse[this.reverse_start[a]..this.reverse_start[a + 1]] {
@@ -93,7 +92,7 @@ impl<const D: usize> Dem<D> {
                         f -= o.force;
                         m += o.torque_j;
                         count += 1;
-                        worst = worst.max(o.overlap / (2.0 * this.radius[a]));
+                        worst = worst.max(o.overlap / (2.0 * parts.dem.radius[a]));
                     }
                 }
                 (f, m, count, worst)
@@ -108,7 +107,7 @@ impl<const D: usize> Dem<D> {
                 force += l.force + (l.velocity - parts.v[a]) * l.beta;
             }
             self.acc[a] = force / mass + self.gravity;
-            let mut alpha = m / self.inertia[a];
+            let mut alpha = m / parts.dem.inertia[a];
             if D == 2 {
                 // Discs turn about z only.
                 alpha.x = 0.0;
@@ -137,7 +136,7 @@ impl<const D: usize> Dem<D> {
             .par_iter()
             .with_min_len(256)
             .map(|&a| {
-                let ra = self.radius[a];
+                let ra = parts.dem.radius[a];
                 let mut row: Vec<PairSlot> = pairs
                     .nl
                     .of(a)
@@ -145,7 +144,7 @@ impl<const D: usize> Dem<D> {
                     .copied()
                     .filter(|&b| {
                         let b = b as usize;
-                        let rb = self.radius[b];
+                        let rb = parts.dem.radius[b];
                         let partner = (self.moves(parts, b) && b > a)
                             || (parts.kind[b].is_boundary() && rb > 0.0);
                         partner
@@ -220,7 +219,7 @@ impl<const D: usize> Dem<D> {
         h: f64,
     ) -> PairOut {
         let (a, b) = (slot.i as usize, slot.j as usize);
-        let (ra, rb) = (self.radius[a], self.radius[b]);
+        let (ra, rb) = (parts.dem.radius[a], parts.dem.radius[b]);
         let d = to3::<D>(&pairs.domain.displacement(&parts.x[b], &parts.x[a]));
         let dist2 = d.norm_squared();
         let reach = ra + rb;
@@ -239,13 +238,13 @@ impl<const D: usize> Dem<D> {
             return PairOut::default();
         }
         let (wb, vb) = if b_grain {
-            (self.omega[b], to3::<D>(&parts.v[b]))
+            (parts.dem.omega[b], to3::<D>(&parts.v[b]))
         } else {
             (V3::zeros(), V3::zeros())
         };
-        let wa = self.omega[a];
+        let wa = parts.dem.omega[a];
         let rel_v = to3::<D>(&parts.v[a]) - vb + (ra * wa + rb * wb).cross(&n);
-        let law = self.contact_law(a, b_grain, rb);
+        let law = self.contact_law(a, ra, b_grain, rb);
         let r = contact::contact(&law, n, overlap, rel_v, slot.spring, h, ra, rb, wa - wb);
         slot.spring = r.spring;
         PairOut {

@@ -32,14 +32,14 @@ impl<const D: usize> FluidCore<D> {
                 pairs.for_each(a, |b, r_ab, r| {
                     if in_fluid_problem(parts, b) {
                         let pb = if parts.kind[b].is_boundary() {
-                            p[b].max(p[a] - self.rho0[a] * self.gravity.dot(&r_ab))
+                            p[b].max(p[a] - parts.fluid.rho0[a] * self.gravity.dot(&r_ab))
                         } else {
                             p[b]
                         };
                         g += pairs.kernel.grad(&r_ab, r) * (volume[b] * (pb - p[a]));
                     }
                 });
-                -(correction[a] * g) / self.rho0[a]
+                -(correction[a] * g) / parts.fluid.rho0[a]
             })
             .collect()
     }

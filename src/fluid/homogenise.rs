@@ -184,7 +184,7 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
         let (mut accel, mut err_mean, mut err_max, mut converged);
         loop {
             core.extrapolate_wall_pressure(parts, pairs, &mut p, true);
-            accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &core.rho0);
+            accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &parts.fluid.rho0);
             let predicted: Vec<Vector<D>> = (0..n)
                 .map(|a| {
                     if parts.kind[a] == Kind::Fluid {
@@ -200,7 +200,7 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
                 .with_min_len(512)
                 .map(|a| {
                     if parts.kind[a] != Kind::Fluid {
-                        return core.rho0[a];
+                        return parts.fluid.rho0[a];
                     }
                     let mut s = parts.mass[a] * kernel.w(0.0);
                     for &b in pairs.nl.of(a) {
@@ -221,8 +221,8 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
                     if parts.kind[a] != Kind::Fluid {
                         return 0.0;
                     }
-                    let start = parts.rho[a] / core.rho0[a] - 1.0;
-                    let change = rho_star[a] / core.lattice_sum / core.rho0[a] - start - 1.0;
+                    let start = parts.rho[a] / parts.fluid.rho0[a] - 1.0;
+                    let change = rho_star[a] / core.lattice_sum / parts.fluid.rho0[a] - start - 1.0;
                     let carried = if near_surface[a] {
                         start.max(0.0)
                     } else {
@@ -255,7 +255,8 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
             // p ← max(0, p + ω K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
             for a in 0..n {
                 if parts.kind[a] == Kind::Fluid {
-                    p[a] = (p[a] + omega * stiffness[a] * core.rho0[a] * error[a]).max(floor);
+                    p[a] =
+                        (p[a] + omega * stiffness[a] * parts.fluid.rho0[a] * error[a]).max(floor);
                 }
             }
             iterations += 1;
@@ -317,7 +318,7 @@ impl Homogenise {
                 });
                 let den = (sum.norm_squared() + sum_sq).max(floor);
                 let m = parts.mass[a];
-                core.lattice_sum * core.gradient_factor * core.rho0[a] * core.rho0[a]
+                core.lattice_sum * core.gradient_factor * parts.fluid.rho0[a] * parts.fluid.rho0[a]
                     / (dt * dt * m * m * den)
             })
             .collect()

@@ -47,7 +47,7 @@ pub use spec::{FluidSpec, GradientKind, SchemeKind, ShiftingVelocity, SolverKind
 use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::{self, Pairs};
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::{FluidColumns, Kind, Particles, Vector};
 use crate::setup::Setup;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -161,7 +161,7 @@ impl<const D: usize> Fluid<D> {
     pub fn new(
         spec: FluidSpec,
         setup: &Setup,
-        parts: &Particles<D>,
+        parts: &mut Particles<D>,
         kernel: &Kernel<D>,
         reference_speed: f64,
     ) -> Self {
@@ -181,13 +181,13 @@ impl<const D: usize> Fluid<D> {
     }
 
     /// The per-particle fields the fluid writes to frames: `free_surface` (1 on the flagged
-    /// particles of the last step), once a step has flagged `n` particles.
-    pub fn frame_fields(&self, n: usize) -> Vec<(String, Vec<f64>)> {
-        if self.core.surface.len() != n {
+    /// particles of the last step).
+    pub fn frame_fields(&self, parts: &Particles<D>) -> Vec<(String, Vec<f64>)> {
+        if parts.fluid.surface.len() != parts.len() {
             return Vec::new();
         }
-        let flags = self
-            .core
+        let flags = parts
+            .fluid
             .surface
             .iter()
             .map(|&s| if s { 1.0 } else { 0.0 })
@@ -230,9 +230,6 @@ pub struct FluidCore<const D: usize> {
     gradient_factor: f64,
     laplacian_factor: f64,
     threshold: f64,
-    /// ρ0 and μ per particle (from its material).
-    pub(crate) rho0: Vec<f64>,
-    pub(crate) mu: Vec<f64>,
     /// Velocity above which the run stops [m/s].
     pub velocity_bound: f64,
     /// Artificial viscosity coefficient and its velocity scale [m/s]: the reference speed, or c0
@@ -242,8 +239,6 @@ pub struct FluidCore<const D: usize> {
     /// The density is the summation density ([`PressureScheme::summation_density`]).
     density_is_summation: bool,
     dx: f64,
-    /// Free-surface flags of the last step.
-    pub surface: Vec<bool>,
 }
 
 impl<const D: usize> FluidCore<D> {
@@ -252,22 +247,25 @@ impl<const D: usize> FluidCore<D> {
         spec: FluidSpec,
         scheme: &dyn PressureScheme<D>,
         setup: &Setup,
-        parts: &Particles<D>,
+        parts: &mut Particles<D>,
         kernel: &Kernel<D>,
         reference_speed: f64,
     ) -> Self {
         let g = &setup.gravity;
         let gravity = Vector::<D>::from_fn(|k, _| g[k]);
-        let rho0: Vec<f64> = parts
-            .material
-            .iter()
-            .map(|&m| setup.materials[m as usize].density)
-            .collect();
-        let mu: Vec<f64> = parts
-            .material
-            .iter()
-            .map(|&m| setup.materials[m as usize].viscosity)
-            .collect();
+        parts.fluid = FluidColumns {
+            rho0: parts
+                .material
+                .iter()
+                .map(|&m| setup.materials[m as usize].density)
+                .collect(),
+            mu: parts
+                .material
+                .iter()
+                .map(|&m| setup.materials[m as usize].viscosity)
+                .collect(),
+            surface: vec![false; parts.len()],
+        };
         let threshold = spec
             .free_surface_threshold
             .unwrap_or(if D == 2 { 0.75 } else { 0.8 });
@@ -282,8 +280,6 @@ impl<const D: usize> FluidCore<D> {
             laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             threshold,
             gravity,
-            rho0,
-            mu,
             velocity_bound,
             artificial_viscosity: spec
                 .artificial_viscosity
@@ -291,7 +287,6 @@ impl<const D: usize> FluidCore<D> {
             velocity_scale: scheme.sound_speed().unwrap_or(reference_speed),
             density_is_summation: scheme.summation_density(),
             dx: setup.dx,
-            surface: vec![false; parts.len()],
             spec,
         }
     }
@@ -304,7 +299,7 @@ impl<const D: usize> FluidCore<D> {
             parts.rho[a] = if parts.kind[a] == Kind::Fluid {
                 s / self.lattice_sum
             } else {
-                self.rho0[a]
+                parts.fluid.rho0[a]
             };
         }
     }
@@ -315,7 +310,7 @@ impl<const D: usize> FluidCore<D> {
     /// below.
     fn rest_volumes(&self, parts: &Particles<D>) -> Vec<f64> {
         (0..parts.len())
-            .map(|a| parts.mass[a] / self.rho0[a])
+            .map(|a| parts.mass[a] / parts.fluid.rho0[a])
             .collect()
     }
 
@@ -339,7 +334,7 @@ impl<const D: usize> FluidCore<D> {
             // film landing on a floor) have a small ∇·r too, and at p = 0 nothing would part them.
             // (WCSPH's density comes from the continuity equation and is ≈ ρ0 at a surface.)
             for (a, s) in surface.iter_mut().enumerate() {
-                if *s && parts.rho[a] > surface::COMPRESSED * self.rho0[a] {
+                if *s && parts.rho[a] > surface::COMPRESSED * parts.fluid.rho0[a] {
                     *s = false;
                 }
             }
@@ -401,11 +396,12 @@ impl<const D: usize> FluidCore<D> {
                         return;
                     }
                     let (mu_b, vb) = if kb == Kind::Fluid {
-                        (self.mu[b], parts.v[b])
+                        (parts.fluid.mu[b], parts.v[b])
                     } else {
-                        (self.mu[a], wall_u[b])
+                        (parts.fluid.mu[a], wall_u[b])
                     };
-                    let c = parts.mass[b] * (self.mu[a] + mu_b) / (self.rho0[a] * self.rho0[b])
+                    let c = parts.mass[b] * (parts.fluid.mu[a] + mu_b)
+                        / (parts.fluid.rho0[a] * parts.fluid.rho0[b])
                         * kernel.laplacian_factor(r)
                         / self.laplacian_factor;
                     let u_ab = parts.v[a] - vb;
@@ -414,7 +410,7 @@ impl<const D: usize> FluidCore<D> {
                     let approach = u_ab.dot(&r_ab);
                     if av > 0.0 && approach < 0.0 {
                         let h = kernel.h();
-                        let rho_bar = 0.5 * (self.rho0[a] + self.rho0[b]);
+                        let rho_bar = 0.5 * (parts.fluid.rho0[a] + parts.fluid.rho0[b]);
                         let pi_ab = -av * self.velocity_scale * h * approach
                             / (rho_bar * (r * r + 0.01 * h * h));
                         visc -= kernel.grad(&r_ab, r) * (parts.mass[b] * pi_ab);
@@ -455,7 +451,7 @@ impl<const D: usize> FluidCore<D> {
         for a in 0..parts.len() {
             if parts.kind[a] == Kind::Fluid {
                 let depth = top[parts.body[a] as usize] - parts.x[a].dot(&up);
-                parts.p[a] += self.rho0[a] * g * depth;
+                parts.p[a] += parts.fluid.rho0[a] * g * depth;
             }
         }
     }
@@ -517,7 +513,7 @@ impl<const D: usize> FluidCore<D> {
             (0.0f64, 0.0, 0.0f64, 0.0, 0usize);
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid && !end.near_surface[a] {
-                let e = (parts.rho[a] / self.rho0[a] - 1.0).abs();
+                let e = (parts.rho[a] / parts.fluid.rho0[a] - 1.0).abs();
                 max_rho = max_rho.max(e);
                 sum_rho += e;
                 max_div = max_div.max(div_after[a].abs());
@@ -527,7 +523,7 @@ impl<const D: usize> FluidCore<D> {
         }
         let mean = |s: f64| if count > 0 { s / count as f64 } else { 0.0 };
         let surface_count = end.surface.iter().filter(|s| **s).count();
-        self.surface = end.surface;
+        parts.fluid.surface = end.surface;
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid && parts.v[a].norm() > self.velocity_bound {
                 return Err(FluidError::VelocityBound {

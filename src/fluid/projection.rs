@@ -127,7 +127,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
             surface: &surface,
             normal: &normal,
             div_u: &div_u,
-            rho0: &core.rho0,
+            rho0: &parts.fluid.rho0,
             gravity: core.gravity,
             alpha: self.alpha,
             dt,
@@ -163,7 +163,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
                 // support and lets the surface sink.
                 let clamped: Vec<f64> = parts.p.iter().map(|p| p.max(0.0)).collect();
                 let symmetric =
-                    core.symmetric_pressure_acceleration(parts, pairs, &clamped, &core.rho0);
+                    core.symmetric_pressure_acceleration(parts, pairs, &clamped, &parts.fluid.rho0);
                 let corrected = core.corrected_pressure_acceleration(
                     parts,
                     pairs,

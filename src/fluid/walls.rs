@@ -55,7 +55,7 @@ impl<const D: usize> FluidCore<D> {
                 pairs.for_each(a, |b, r_ab, r| {
                     if parts.kind[b] == Kind::Fluid {
                         let w = kernel.w(r);
-                        num += (p[b] + self.rho0[b] * self.gravity.dot(&r_ab)) * w;
+                        num += (p[b] + parts.fluid.rho0[b] * self.gravity.dot(&r_ab)) * w;
                         den += w;
                     }
                 });

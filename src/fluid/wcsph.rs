@@ -98,9 +98,9 @@ impl Wcsph {
         core.add_hydrostatic_pressure(parts);
         for a in 0..parts.len() {
             parts.rho[a] = if parts.kind[a] == Kind::Fluid {
-                self.tait_density(core.rho0[a], parts.p[a])
+                self.tait_density(parts.fluid.rho0[a], parts.p[a])
             } else {
-                core.rho0[a]
+                parts.fluid.rho0[a]
             };
         }
         self.initialised = true;
@@ -142,7 +142,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
         let mut p: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
-                    self.tait_pressure(core.rho0[a], parts.rho[a])
+                    self.tait_pressure(parts.fluid.rho0[a], parts.rho[a])
                 } else {
                     0.0
                 }
@@ -152,7 +152,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
         let rho: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a].is_boundary() {
-                    self.tait_density(core.rho0[a], p[a])
+                    self.tait_density(parts.fluid.rho0[a], p[a])
                 } else {
                     parts.rho[a]
                 }
@@ -186,7 +186,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
                         let v_b = parts.mass[b] / rho[b];
                         continuity += v_b * (velocity[a] - vb).dot(&kernel.grad(&r_ab, r));
                         if kb == Kind::Fluid && r > 0.0 {
-                            let hydrostatic = core.rho0[a] * core.gravity.dot(&r_ab) / c0_sq;
+                            let hydrostatic = parts.fluid.rho0[a] * core.gravity.dot(&r_ab) / c0_sq;
                             diffusion += v_b
                                 * ((rho[a] - rho[b]) - hydrostatic)
                                 * kernel.laplacian_factor(r);
@@ -216,7 +216,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
         for a in 0..n {
             if parts.kind[a] == Kind::Fluid {
                 parts.rho[a] += dt * rate[a];
-                parts.p[a] = self.tait_pressure(core.rho0[a], parts.rho[a]);
+                parts.p[a] = self.tait_pressure(parts.fluid.rho0[a], parts.rho[a]);
             } else {
                 parts.p[a] = p[a];
             }

@@ -129,7 +129,7 @@ impl<const D: usize> Simulation<D> {
         let fluid = scene
             .fluid
             .clone()
-            .map(|spec| Fluid::new(spec, &scene.setup(), &particles, &kernel, speed));
+            .map(|spec| Fluid::new(spec, &scene.setup(), &mut particles, &kernel, speed));
         if let (Some(dt), Some(fluid)) = (scene.time.dt, &fluid)
             && !scene.time.allow_unstable
         {
@@ -165,14 +165,13 @@ impl<const D: usize> Simulation<D> {
             Thermal::new(
                 spec,
                 &scene.setup(),
-                &particles,
+                &mut particles,
                 &kernel,
                 scene.fluid.is_some(),
             )
         });
-        if let (Some(th), Some(dem), Some(spec)) = (&mut thermal, &dem, &scene.dem) {
+        if let (Some(th), Some(_), Some(spec)) = (&mut thermal, &dem, &scene.dem) {
             th.use_pair_paths(Box::new(GrainHeat {
-                radius: dem.radius.clone(),
                 gas: GasGap::of(spec),
             }));
         }
@@ -203,7 +202,7 @@ impl<const D: usize> Simulation<D> {
     fn module_fields(&self) -> Vec<(String, Vec<f64>)> {
         let mut extra = Vec::new();
         if let Some(fluid) = &self.fluid {
-            extra.extend(fluid.frame_fields(self.particles.len()));
+            extra.extend(fluid.frame_fields(&self.particles));
         }
         if let Some(thermal) = &self.thermal {
             // With grains, the flux that has been molten slag at some step is told apart.
@@ -361,8 +360,8 @@ impl<const D: usize> Simulation<D> {
             for k in 0..D {
                 p.x[i][k] = p.x[i][k].clamp(self.domain.min[k], self.domain.max[k]);
             }
-            if let Some(th) = &mut self.thermal {
-                th.active[i] = false;
+            if let Some(active) = self.particles.thermal.active.get_mut(i) {
+                *active = false;
             }
         }
         lone.len()
@@ -392,9 +391,9 @@ impl<const D: usize> Simulation<D> {
                     step: self.step,
                 });
             }
-            if let Some(th) = &self.thermal
-                && th.active[i]
-                && !th.temperature[i].is_finite()
+            if self.thermal.is_some()
+                && p.thermal.active[i]
+                && !p.thermal.temperature[i].is_finite()
             {
                 return Err(SimError::NonFinite {
                     field: "temperature",

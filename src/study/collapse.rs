@@ -95,8 +95,7 @@ pub fn with_aspect(base: &Scene, aspect: f64) -> Result<Scene, SceneError> {
 /// Runout of the connected deposit and the largest grain top, from the back wall at `x0`.
 pub fn deposit(sim: &Simulation<2>, x0: f64) -> (f64, f64) {
     let p = &sim.particles;
-    let dem = sim.dem.as_ref();
-    let radius = |a: usize| dem.map(|d| d.radius[a]).unwrap_or(0.5 * sim.scene.dx);
+    let radius = |a: usize| p.dem.radius.get(a).copied().unwrap_or(0.5 * sim.scene.dx);
     let grains: Vec<usize> = (0..p.len()).filter(|&a| p.kind[a] == Kind::Grain).collect();
     let d = grains.iter().map(|&a| 2.0 * radius(a)).fold(0.0, f64::max);
     let far = grains.iter().map(|&a| p.x[a][0]).fold(x0, f64::max);
@@ -188,7 +187,7 @@ pub fn run(base: &Scene, aspect: f64, stop: &AtomicBool) -> Result<CollapseRow, 
     let (mass, d) = grains
         .first()
         .map(|&a| {
-            let r = sim.dem.as_ref().map(|x| x.radius[a]).unwrap_or(0.0);
+            let r = sim.particles.dem.radius.get(a).copied().unwrap_or(0.0);
             (sim.particles.mass[a], 2.0 * r)
         })
         .unwrap_or((0.0, 0.0));

@@ -252,7 +252,7 @@ impl HeatReference {
         let p = &sim.particles;
         let fl = th.liquid_fraction(p);
         let v: f64 = (0..p.len())
-            .filter(|&a| p.body[a] == self.body && th.active[a])
+            .filter(|&a| p.body[a] == self.body && p.thermal.active[a])
             .map(|a| fl[a] * p.volume(a))
             .sum();
         Some(v / area)
@@ -261,14 +261,14 @@ impl HeatReference {
     /// L2 and max temperature error over the body at the simulation's time, relative to
     /// |T_w − T_i|.
     pub fn temperature_error<const D: usize>(&self, sim: &Simulation<D>) -> (f64, f64) {
-        let Some(th) = &sim.thermal else {
+        if sim.thermal.is_none() {
             return (f64::NAN, f64::NAN);
-        };
+        }
         let p = &sim.particles;
         let scale = (self.t_wall - self.t_init).abs().max(f64::MIN_POSITIVE);
         let (mut sum, mut max, mut n) = (0.0, 0.0f64, 0usize);
-        for a in (0..p.len()).filter(|&a| p.body[a] == self.body && th.active[a]) {
-            let e = (th.temperature[a] - self.exact(p.x[a].as_slice(), sim.t)) / scale;
+        for a in (0..p.len()).filter(|&a| p.body[a] == self.body && p.thermal.active[a]) {
+            let e = (p.thermal.temperature[a] - self.exact(p.x[a].as_slice(), sim.t)) / scale;
             sum += e * e;
             max = max.max(e.abs());
             n += 1;

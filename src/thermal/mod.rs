@@ -56,20 +56,21 @@
 pub mod analytic;
 pub mod enthalpy;
 pub mod paths;
+mod report;
 pub mod spec;
 mod terms;
 
+pub use report::ThermalReport;
 pub use spec::ThermalSpec;
 
 use crate::kernel::Kernel;
 use crate::operators::{self, Pairs};
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::{Kind, Particles, ThermalColumns, Vector};
 use crate::setup::{Setup, Shape};
 use enthalpy::Phase;
 use isph_solvers::LinearSolver;
 use paths::PairPaths;
 use rayon::prelude::*;
-use serde::Serialize;
 use spec::Face;
 use sprs::CsMat;
 use std::time::Instant;
@@ -77,44 +78,6 @@ use terms::{FaceLoad, Plane, Surface, Term};
 
 /// Stefan–Boltzmann constant σ [W/(m²·K⁴)] (CODATA 2018, exact).
 pub const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
-
-/// What one thermal step reports (the keys of the step's diagnostics record).
-#[derive(Debug, Clone, Serialize)]
-#[allow(non_snake_case)]
-pub struct ThermalReport {
-    /// Linear solver and unknowns.
-    pub thermal_solver: String,
-    pub thermal_unknowns: usize,
-    /// Newton iterations, whether they converged, and the last correction as a temperature [K].
-    pub thermal_nonlinear_iterations: usize,
-    pub thermal_converged: bool,
-    pub thermal_residual_K: f64,
-    /// Linear iterations over the step, the last solve's relative residual and reuse of its
-    /// symbolic analysis and factor.
-    pub thermal_linear_iterations: usize,
-    pub thermal_linear_residual: f64,
-    pub thermal_reused_symbolic: bool,
-    pub thermal_reused_factor: bool,
-    /// Heat gained and lost across the boundaries, the change of stored enthalpy [J (per metre in
-    /// 2-D)] and the energy balance (stored − net) / scale.
-    pub thermal_heat_in: f64,
-    pub thermal_heat_out: f64,
-    pub thermal_stored_change: f64,
-    pub thermal_energy_balance: f64,
-    /// Temperature range of the unknowns [K] and the molten volume [m^D].
-    pub thermal_t_min: f64,
-    pub thermal_t_max: f64,
-    pub thermal_liquid_volume: f64,
-    /// Particles that changed kind this step, and those fully molten at some step.
-    pub thermal_melted: usize,
-    pub thermal_molten_once: usize,
-    pub thermal_solidified: usize,
-    /// Phase times [s]: terms, assembly, solves, the whole step.
-    pub wall_thermal_terms_s: f64,
-    pub wall_thermal_assemble_s: f64,
-    pub wall_thermal_solve_s: f64,
-    pub wall_thermal_s: f64,
-}
 
 /// Why a thermal step failed.
 #[derive(Debug, thiserror::Error)]
@@ -130,21 +93,12 @@ pub enum ThermalError {
     },
 }
 
-/// The thermal module: enthalpy and temperature of the particles that have thermal properties.
+/// The thermal module: the enthalpy step of the particles that have thermal properties (their
+/// state is [`crate::particles::ThermalColumns`]).
 pub struct Thermal<const D: usize> {
     spec: ThermalSpec,
     /// Phase model per scene material (None: no thermal properties).
     phases: Vec<Option<Phase>>,
-    /// Particles that carry a temperature.
-    pub active: Vec<bool>,
-    /// Reservoir particles (fixed temperature).
-    pub fixed: Vec<bool>,
-    /// Volume heat source per particle [W/m³].
-    power: Vec<f64>,
-    /// Specific enthalpy [J/kg] (NaN where inactive).
-    pub enthalpy: Vec<f64>,
-    /// Temperature [K] (NaN where inactive).
-    pub temperature: Vec<f64>,
     planes: Vec<Plane>,
     surfaces: Vec<Surface>,
     solver: Box<dyn LinearSolver>,
@@ -154,9 +108,6 @@ pub struct Thermal<const D: usize> {
     /// Heat paths another model supplies for some pairs (the grain contacts of
     /// [`crate::coupling::grain_heat`] when the scene has `[dem]`).
     pair_paths: Option<Box<dyn PairPaths<D>>>,
-    /// The particle has been fully molten (f_l = 1) at some step: solid again, it is re-solidified
-    /// slag with its material's `resolidified_conductivity`.
-    pub molten_once: Vec<bool>,
     dx: f64,
 }
 
@@ -172,12 +123,12 @@ struct Heat {
 }
 
 impl<const D: usize> Thermal<D> {
-    /// Builds the module from a validated scene's setup and its particles; `with_fluid`: the
-    /// scene has a fluid for fully molten particles to become (`change_kind`).
+    /// Builds the module from a validated scene's setup and fills the particles' thermal state;
+    /// `with_fluid`: the scene has a fluid for fully molten particles to become (`change_kind`).
     pub fn new(
         spec: ThermalSpec,
         setup: &Setup,
-        parts: &Particles<D>,
+        parts: &mut Particles<D>,
         kernel: &Kernel<D>,
         with_fluid: bool,
     ) -> Self {
@@ -245,22 +196,24 @@ impl<const D: usize> Thermal<D> {
         let solver = spec
             .solver
             .build(spec.tolerance, spec.max_iterations.unwrap_or(10_000));
-        Thermal {
-            change_kind: spec.change_kind && with_fluid,
-            spec,
-            phases,
+        parts.thermal = ThermalColumns {
             active,
             fixed,
             power,
             enthalpy: h,
             temperature,
+            molten_once: vec![false; n],
+        };
+        Thermal {
+            change_kind: spec.change_kind && with_fluid,
+            spec,
+            phases,
             planes,
             surfaces,
             solver,
             laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             dx: setup.dx,
             pair_paths: None,
-            molten_once: vec![false; n],
         }
     }
 
@@ -281,11 +234,12 @@ impl<const D: usize> Thermal<D> {
     /// step (1; re-solidified slag among flux grains).
     pub fn frame_fields(&self, parts: &Particles<D>, molten_once: bool) -> Vec<(String, Vec<f64>)> {
         let mut fields = vec![
-            ("temperature".to_string(), self.temperature.clone()),
+            ("temperature".to_string(), parts.thermal.temperature.clone()),
             ("liquid_fraction".to_string(), self.liquid_fraction(parts)),
         ];
         if molten_once {
-            let molten = self
+            let molten = parts
+                .thermal
                 .molten_once
                 .iter()
                 .map(|&m| if m { 1.0 } else { 0.0 })
@@ -299,8 +253,9 @@ impl<const D: usize> Thermal<D> {
     pub fn liquid_fraction(&self, parts: &Particles<D>) -> Vec<f64> {
         (0..parts.len())
             .map(|a| {
-                if self.active[a] {
-                    self.phase(parts, a).liquid_fraction(self.enthalpy[a])
+                if parts.thermal.active[a] {
+                    self.phase(parts, a)
+                        .liquid_fraction(parts.thermal.enthalpy[a])
                 } else {
                     f64::NAN
                 }
@@ -311,8 +266,8 @@ impl<const D: usize> Thermal<D> {
     /// Stored enthalpy Σ m_a h_a of the non-reservoir particles [J (per metre in 2-D)].
     pub fn stored_energy(&self, parts: &Particles<D>) -> f64 {
         (0..parts.len())
-            .filter(|&a| self.active[a] && !self.fixed[a])
-            .map(|a| parts.mass[a] * self.enthalpy[a])
+            .filter(|&a| parts.thermal.active[a] && !parts.thermal.fixed[a])
+            .map(|a| parts.mass[a] * parts.thermal.enthalpy[a])
             .sum()
     }
 
@@ -325,9 +280,9 @@ impl<const D: usize> Thermal<D> {
     fn conductivities(&self, parts: &Particles<D>, t: &[f64], h: &[f64]) -> Vec<f64> {
         (0..parts.len())
             .map(|a| {
-                if self.active[a] {
+                if parts.thermal.active[a] {
                     let ph = self.phase(parts, a);
-                    ph.conductivity_of(t[a], ph.liquid_fraction(h[a]), self.molten_once[a])
+                    ph.conductivity_of(t[a], ph.liquid_fraction(h[a]), parts.thermal.molten_once[a])
                 } else {
                     0.0
                 }
@@ -344,7 +299,7 @@ impl<const D: usize> Thermal<D> {
         load: &FaceLoad,
         t: &[f64],
         k: &[f64],
-        volume: f64,
+        source: f64,
     ) -> (f64, f64) {
         let (mut total, mut boundary) = (0.0, 0.0);
         for term in terms {
@@ -361,7 +316,7 @@ impl<const D: usize> Thermal<D> {
         let faces = load.flux
             + load.convection * (amb - ta)
             + load.radiation * (amb.powi(4) - ta.powi(4))
-            + self.power[a] * volume;
+            + source;
         (total + faces, boundary + faces)
     }
 
@@ -379,14 +334,14 @@ impl<const D: usize> Thermal<D> {
         let volume: Vec<f64> = (0..n).map(|a| parts.volume(a)).collect();
         let (terms, loads) = self.terms(parts, pairs, &volume);
         let unknowns: Vec<usize> = (0..n)
-            .filter(|&a| self.active[a] && !self.fixed[a])
+            .filter(|&a| parts.thermal.active[a] && !parts.thermal.fixed[a])
             .collect();
         let mut slot = vec![usize::MAX; n];
         for (i, &a) in unknowns.iter().enumerate() {
             slot[a] = i;
         }
-        let h_old = self.enthalpy.clone();
-        let t_old = self.temperature.clone();
+        let h_old = parts.thermal.enthalpy.clone();
+        let t_old = parts.thermal.temperature.clone();
         let k_old = self.conductivities(parts, &t_old, &h_old);
         // (1 − θ) F(Tⁿ): heat rate at the old state, total and across the boundaries.
         let old_rate: Vec<(f64, f64)> = (0..n)
@@ -396,7 +351,14 @@ impl<const D: usize> Thermal<D> {
                 if slot[a] == usize::MAX {
                     (0.0, 0.0)
                 } else {
-                    self.heat_rate(a, &terms[a], &loads[a], &t_old, &k_old, volume[a])
+                    self.heat_rate(
+                        a,
+                        &terms[a],
+                        &loads[a],
+                        &t_old,
+                        &k_old,
+                        parts.thermal.power[a] * volume[a],
+                    )
                 }
             })
             .collect();
@@ -415,7 +377,8 @@ impl<const D: usize> Thermal<D> {
                 .par_iter()
                 .with_min_len(256)
                 .map(|&a| {
-                    let rate = self.heat_rate(a, &terms[a], &loads[a], t, &k, volume[a]);
+                    let source = parts.thermal.power[a] * volume[a];
+                    let rate = self.heat_rate(a, &terms[a], &loads[a], t, &k, source);
                     let r = parts.mass[a] * (h[a] - h_old[a]) / dt
                         - theta * rate.0
                         - (1.0 - theta) * old_rate[a].0;
@@ -512,12 +475,12 @@ impl<const D: usize> Thermal<D> {
         let net = heat.gained - heat.lost;
         let scale = stored.abs().max(net.abs()).max(f64::MIN_POSITIVE);
         let imbalance = (stored - net) / scale;
-        self.enthalpy = h;
-        self.temperature = t;
+        parts.thermal.enthalpy = h;
+        parts.thermal.temperature = t;
         let (melted, solidified) = self.update_kinds(parts);
         let (t_min, t_max) = unknowns
             .iter()
-            .map(|&a| self.temperature[a])
+            .map(|&a| parts.thermal.temperature[a])
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                 (lo.min(v), hi.max(v))
             });
@@ -541,7 +504,7 @@ impl<const D: usize> Thermal<D> {
             thermal_t_max: t_max,
             thermal_liquid_volume: liquid,
             thermal_melted: melted,
-            thermal_molten_once: self.molten_once.iter().filter(|&&m| m).count(),
+            thermal_molten_once: parts.thermal.molten_once.iter().filter(|&&m| m).count(),
             thermal_solidified: solidified,
             wall_thermal_terms_s: t_terms,
             wall_thermal_assemble_s: t_assemble,
@@ -599,16 +562,16 @@ impl<const D: usize> Thermal<D> {
     fn update_kinds(&mut self, parts: &mut Particles<D>) -> (usize, usize) {
         let (mut melted, mut solidified) = (0, 0);
         for a in 0..parts.len() {
-            if !self.active[a] || self.fixed[a] {
+            if !parts.thermal.active[a] || parts.thermal.fixed[a] {
                 continue;
             }
             let ph = self.phase(parts, a);
             if ph.melting_point.is_none() {
                 continue;
             }
-            let fl = ph.liquid_fraction(self.enthalpy[a]);
+            let fl = ph.liquid_fraction(parts.thermal.enthalpy[a]);
             if fl >= 1.0 {
-                self.molten_once[a] = true;
+                parts.thermal.molten_once[a] = true;
             }
             if !self.change_kind {
                 continue;

@@ -82,27 +82,27 @@ impl<const D: usize> Thermal<D> {
             -2.0 * volume[a] * volume[b] * pairs.kernel.laplacian_factor(r) / lambda
         };
         let prepared = match &self.pair_paths {
-            Some(paths) => paths.prepare(parts, pairs, volume, &self.active),
+            Some(paths) => paths.prepare(parts, pairs, volume, &parts.thermal.active),
             None => Vec::new(),
         };
         let conductivity = |f: usize| {
             let phase = self.phase(parts, f);
             phase.conductivity_of(
-                self.temperature[f],
-                phase.liquid_fraction(self.enthalpy[f]),
-                self.molten_once[f],
+                parts.thermal.temperature[f],
+                phase.liquid_fraction(parts.thermal.enthalpy[f]),
+                parts.thermal.molten_once[f],
             )
         };
         let rows: Vec<(Vec<Term>, FaceLoad)> = (0..n)
             .into_par_iter()
             .with_min_len(256)
             .map(|a| {
-                if !self.active[a] || self.fixed[a] {
+                if !parts.thermal.active[a] || parts.thermal.fixed[a] {
                     return (Vec::new(), FaceLoad::default());
                 }
                 let mut terms = Vec::with_capacity(pairs.nl.of(a).len() + 4);
                 pairs.for_each(a, |b, _, r| {
-                    if !self.active[b] || r <= 0.0 {
+                    if !parts.thermal.active[b] || r <= 0.0 {
                         return;
                     }
                     let claimed = self.pair_paths.as_ref().and_then(|paths| {
@@ -118,7 +118,7 @@ impl<const D: usize> Thermal<D> {
                         g,
                         sigma: 1.0,
                         c: 0.0,
-                        boundary: self.fixed[b],
+                        boundary: parts.thermal.fixed[b],
                     });
                 });
                 self.mirror_terms(a, parts, pairs, &pair_w, support, &mut terms);
@@ -174,7 +174,7 @@ impl<const D: usize> Thermal<D> {
             let odd = set.len() % 2 == 1;
             let t_mean = set.iter().map(|p| p.temperature).sum::<f64>() / set.len() as f64;
             for &b in &candidates {
-                if !self.active[b] || parts.body[b] != parts.body[a] {
+                if !parts.thermal.active[b] || parts.body[b] != parts.body[a] {
                     continue;
                 }
                 if set.iter().any(|p| p.depth(&pairs.x[b]) <= 0.0) {
