@@ -602,3 +602,49 @@ initial = 400.0
     assert!(warmest > 300.0 && warmest < tg);
     assert!(drift < 1e-12, "energy drift {drift}");
 }
+
+/// The fluid's loads add, never overwrite: with grains settling in the liquid of
+/// cases/dem_settling_3d.toml and a constant test force on the liquid, every step the total load
+/// on the fluid, Σ_f m_f a_f, equals the DEM's reported drag reaction −F_drag plus the test force
+/// on the liquid's mass, M a (momentum conservation of the two sources, to round-off).
+#[test]
+fn the_drag_reaction_and_a_body_force_act_together() {
+    let push = [0.2, -0.1, 0.05];
+    let scene = load(
+        "cases/dem_settling_3d.toml",
+        &[
+            "time.t_end=0.01",
+            "body_forces=[{bodies = [\"liquid\"], acceleration = [0.2, -0.1, 0.05]}]",
+        ],
+    );
+    let mut sim = Simulation::<3>::new(scene).unwrap();
+    let liquid = sim
+        .scene
+        .bodies
+        .iter()
+        .position(|b| b.name == "liquid")
+        .unwrap() as u16;
+    let mass: f64 = (0..sim.particles.len())
+        .filter(|&a| sim.particles.body[a] == liquid)
+        .map(|a| sim.particles.mass[a])
+        .sum();
+    let (mut worst, mut steps, mut largest_drag) = (0.0f64, 0, 0.0f64);
+    while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
+        let r = sim.step_once().unwrap();
+        let drag = r.dem.expect("a DEM report").dem_fluid_drag;
+        for k in 0..3 {
+            let total: f64 = (0..sim.particles.len())
+                .map(|a| sim.particles.mass[a] * sim.loads.acceleration[a][k])
+                .sum();
+            let expected = -drag[k] + mass * push[k];
+            worst = worst.max((total - expected).abs() / (mass * 0.2));
+            largest_drag = largest_drag.max(drag[k].abs());
+        }
+        steps += 1;
+    }
+    println!(
+        "{steps} steps: loads vs drag reaction + M a within {worst:.2e} of M |a|, drag up to {largest_drag:.3e} N"
+    );
+    assert!(largest_drag > 0.0, "the grain must feel the liquid");
+    assert!(worst < 1e-9, "loads differ from the two sources by {worst}");
+}

@@ -72,6 +72,16 @@ pub fn sound_speed(spec: &FluidSpec, reference_speed: f64) -> Option<f64> {
     }
 }
 
+/// The `[fluid]` keys a scheme's positional options set on the command line, in order
+/// (`ppe:cholesky:1e-8` sets `solver` and `tolerance`).
+pub fn positional_options(kind: SchemeKind) -> &'static [&'static str] {
+    match kind {
+        SchemeKind::Ppe => &["solver", "tolerance"],
+        SchemeKind::Homogenise => &["density_tolerance"],
+        SchemeKind::Wcsph => &["sound_speed"],
+    }
+}
+
 /// Checks the options of every scheme: `isph compare` runs one scene under each, so an option
 /// is checked whichever scheme the scene names.
 pub fn validate_options(spec: &FluidSpec) -> Result<(), SceneError> {

@@ -19,6 +19,14 @@ pub enum SchemeKind {
 }
 
 impl SchemeKind {
+    /// Every scheme, in the order studies run them.
+    pub const ALL: [SchemeKind; 3] = [SchemeKind::Ppe, SchemeKind::Homogenise, SchemeKind::Wcsph];
+
+    /// The scheme called `name` (as in scene files).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     /// Name as written in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {

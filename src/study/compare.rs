@@ -11,6 +11,8 @@
 
 use super::accuracy::{Accuracy, Measured};
 use super::{StudyError, create_dir, project_path, write};
+use crate::fluid::SchemeKind;
+use crate::fluid::scheme::positional_options;
 use crate::output::plot::{Scale, Series, Style, line_plot};
 use crate::scene::{Scene, SceneError};
 use crate::sim::{SimError, Simulation};
@@ -22,18 +24,18 @@ use std::time::Instant;
 pub fn scheme_overrides(spec: &str) -> Result<Vec<String>, SceneError> {
     let mut parts = spec.trim().split(':');
     let name = parts.next().unwrap_or_default().trim();
-    let positional: &[&str] = match name {
-        "ppe" => &["solver", "tolerance"],
-        "homogenise" => &["density_tolerance"],
-        "wcsph" => &["sound_speed"],
-        _ => {
-            return Err(SceneError::invalid(
-                "scheme",
-                name,
-                "must be one of ppe, homogenise, wcsph (with options NAME:OPTION:…)",
-            ));
-        }
+    let Some(kind) = SchemeKind::from_name(name) else {
+        let names: Vec<&str> = SchemeKind::ALL.iter().map(|k| k.name()).collect();
+        return Err(SceneError::invalid(
+            "scheme",
+            name,
+            format!(
+                "must be one of {} (with options NAME:OPTION:…)",
+                names.join(", ")
+            ),
+        ));
     };
+    let positional = positional_options(kind);
     let mut out = vec![format!("fluid.scheme={name}")];
     for (k, option) in parts.enumerate() {
         let option = option.trim();

@@ -67,10 +67,13 @@ pub fn project_path(rel: &str) -> PathBuf {
     }
 }
 
-/// The schemes a study runs: the given ones, or all three.
+/// The schemes a study runs: the given ones, or all of them.
 pub fn schemes_or_all(schemes: &[String]) -> Vec<String> {
     if schemes.is_empty() {
-        ["ppe", "homogenise", "wcsph"].map(String::from).to_vec()
+        crate::fluid::SchemeKind::ALL
+            .iter()
+            .map(|k| k.name().to_string())
+            .collect()
     } else {
         schemes.to_vec()
     }
