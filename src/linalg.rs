@@ -10,9 +10,11 @@ use sprs::CsMat;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverKind {
-    /// faer sparse Cholesky.
+    /// faer sparse Cholesky, factorised sequentially (fastest on few cores).
     #[default]
     Cholesky,
+    /// faer sparse Cholesky with faer's parallel factorisation (for many cores).
+    CholeskyParallel,
     /// Conjugate gradients, Jacobi preconditioner.
     PcgJacobi,
     /// Conjugate gradients, IC(0) preconditioner.
@@ -29,6 +31,7 @@ impl SolverKind {
         };
         match self {
             SolverKind::Cholesky => Box::new(Cholesky::new()),
+            SolverKind::CholeskyParallel => Box::new(Cholesky::parallel()),
             SolverKind::PcgJacobi => pcg(Preconditioner::Jacobi),
             SolverKind::PcgIc0 => pcg(Preconditioner::Ic0),
         }

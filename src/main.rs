@@ -252,7 +252,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             if cfg!(debug_assertions) {
                 eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
             }
-            print!("{}", isph::bench::tables::table(&what, max_exp)?);
+            isph::bench::tables::table(&what, max_exp, &mut |line| println!("{line}"))?;
             Ok(())
         }
     }

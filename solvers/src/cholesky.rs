@@ -10,8 +10,16 @@ use std::time::Instant;
 
 /// faer sparse LLᵀ (AMD ordering, simplicial or supernodal as faer chooses). A CSR symmetric matrix
 /// is read as the CSC of the same matrix; only its lower triangle is used.
+///
+/// The numeric factorisation and the solve run sequentially unless [`Cholesky::parallel`]: on the
+/// 2-core machines this project is measured on, faer's parallel supernodal factorisation of PPE
+/// and thermal systems of 10³–10⁵ unknowns took 1.7–3.5 × as long as the sequential one
+/// (`isph bench ppe`, rows `cholesky` and `cholesky-parallel`), and the other phases of a step
+/// run in parallel around it anyway.
 #[derive(Default)]
 pub struct Cholesky {
+    /// Factorise and solve with faer's rayon parallelism.
+    parallel: bool,
     /// Pattern (row pointers, column indices) of the last analysed matrix and its analysis.
     cached: Option<(Vec<usize>, Vec<usize>, SymbolicCholesky<usize>)>,
     /// Factor values, kept to avoid reallocating when the pattern repeats.
@@ -22,15 +30,27 @@ pub struct Cholesky {
 }
 
 impl Cholesky {
-    /// A solver with an empty symbolic cache.
+    /// A sequential solver with an empty symbolic cache.
     pub fn new() -> Self {
         Cholesky::default()
+    }
+
+    /// A solver that factorises and solves with faer's rayon parallelism.
+    pub fn parallel() -> Self {
+        Cholesky {
+            parallel: true,
+            ..Cholesky::default()
+        }
     }
 }
 
 impl LinearSolver for Cholesky {
     fn name(&self) -> String {
-        "cholesky".into()
+        if self.parallel {
+            "cholesky-parallel".into()
+        } else {
+            "cholesky".into()
+        }
     }
 
     fn solve(
@@ -68,7 +88,11 @@ impl LinearSolver for Cholesky {
             return Err(SolveError::Backend("symbolic analysis missing".into()));
         };
         let t1 = Instant::now();
-        let par = Par::rayon(0);
+        let par = if self.parallel {
+            Par::rayon(0)
+        } else {
+            Par::Seq
+        };
         stats.factor_nnz = sym.len_val();
         let same_values = reuse && self.factored.as_slice() == a.data();
         if !same_values {

@@ -5,36 +5,42 @@ use crate::scene::Scene;
 use crate::sim::SimError;
 use std::time::Instant;
 
+/// Writes the line `format!(…)` to the table's sink.
+macro_rules! emit {
+    ($out:expr, $($arg:tt)*) => {
+        $out(&format!($($arg)*))
+    };
+}
+
 /// The markdown table of benchmark `what` (`ppe`, `dem`, `thermal`, `dam-break`, `neighbours`)
-/// up to 10^`max_exp` particles.
-pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
-    let mut table = String::new();
+/// up to 10^`max_exp` particles, line by line to `out` as each row is measured.
+pub fn table(what: &str, max_exp: u32, out: &mut dyn FnMut(&str)) -> Result<(), SimError> {
     if what == "ppe" {
-        table_line!(
-            table,
+        emit!(
+            out,
             "PPE step on a still-water tank (second step: warm start and symbolic cache filled), {} threads",
             rayon::current_num_threads()
         );
-        table_line!(
-            table,
+        emit!(
+            out,
             "| dim | solver | unknowns | nnz | neighbours ms | assembly ms | solve ms (of which set-up) | iterations | residual |"
         );
-        table_line!(table, "|---|---|---|---|---|---|---|---|---|");
+        emit!(out, "|---|---|---|---|---|---|---|---|---|");
         let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 4), (3, 5)]
             .into_iter()
             .filter(|(_, e)| *e <= max_exp)
             .map(|(d, e)| (d, 10usize.pow(e)))
             .collect();
         for (dim, n) in cases {
-            for solver in ["cholesky", "pcg-jacobi", "pcg-ic0"] {
+            for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
                 let row = if dim == 2 {
                     crate::bench::ppe_step::<2>(n, solver)
                 } else {
                     crate::bench::ppe_step::<3>(n, solver)
                 };
                 match row {
-                    Ok(r) => table_line!(
-                        table,
+                    Ok(r) => emit!(
+                        out,
                         "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} ({:.1}) | {} | {:.1e} |",
                         r.dim,
                         r.solver,
@@ -48,28 +54,28 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                         r.residual
                     ),
                     Err(e) => {
-                        table_line!(
-                            table,
+                        emit!(
+                            out,
                             "| {dim} | {solver} | ~{n} | — | — | — | failed: {e} | — | — |"
                         )
                     }
                 }
             }
         }
-        return Ok(table);
+        return Ok(());
     }
     if what == "dem" {
-        table_line!(
-            table,
+        emit!(
+            out,
             "DEM steps of a simple-cubic flux bed (d 0.5 mm, six contacts per grain), 3-D, {} threads; up to {} DEM steps per scene step (one neighbour list each)",
             rayon::current_num_threads(),
             crate::dem::MAX_STEPS_PER_LIST
         );
-        table_line!(
-            table,
+        emit!(
+            out,
             "| grains | list | contacts | DEM steps | ns / grain-step (DEM) | of which forces | candidates | integration | neighbour list ns / grain-step | whole step ns / grain-step | vs kernel list |"
         );
-        table_line!(table, "|---|---|---|---|---|---|---|---|---|---|---|");
+        emit!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
         for e in (4..=max_exp).filter(|e| *e <= 6) {
             let n = 10usize.pow(e);
             let steps = if e >= 6 { 2 } else { 4 };
@@ -81,8 +87,8 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                         let per = |s: f64| s * 1e9 / work;
                         let whole = per(r.total_s);
                         let base = *baseline.get_or_insert(whole);
-                        table_line!(
-                            table,
+                        emit!(
+                            out,
                             "| {} | {list} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} |",
                             r.grains,
                             r.contacts,
@@ -96,23 +102,23 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                             whole / base
                         );
                     }
-                    Err(e) => table_line!(table, "| ~{n} | {list} | failed: {e} | | | | | | | | |"),
+                    Err(e) => emit!(out, "| ~{n} | {list} | failed: {e} | | | | | | | | |"),
                 }
             }
         }
-        return Ok(table);
+        return Ok(());
     }
     if what == "thermal" {
-        table_line!(
-            table,
+        emit!(
+            out,
             "thermal step (second step) of a steel block, faces at 1800 K, k(T) table, dt = 100 x forward-Euler limit; {} threads",
             rayon::current_num_threads()
         );
-        table_line!(
-            table,
+        emit!(
+            out,
             "| dim | solver | particles | terms ms | assembly ms | solve ms | step ms | µs / particle | nonlinear it. | linear it. | vs cholesky |"
         );
-        table_line!(table, "|---|---|---|---|---|---|---|---|---|---|---|");
+        emit!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
         let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 5)]
             .into_iter()
             .filter(|(_, e)| *e <= max_exp)
@@ -120,7 +126,7 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
             .collect();
         for (dim, n) in cases {
             let mut baseline = None;
-            for solver in ["cholesky", "pcg-jacobi", "pcg-ic0"] {
+            for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
                 let row = if dim == 2 {
                     crate::bench::thermal_step::<2>(n, solver)
                 } else {
@@ -129,8 +135,8 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                 match row {
                     Ok(r) => {
                         let base = *baseline.get_or_insert(r.step_s);
-                        table_line!(
-                            table,
+                        emit!(
+                            out,
                             "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {} | {:.2} |",
                             r.dim,
                             r.solver,
@@ -145,33 +151,33 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                             r.step_s / base
                         )
                     }
-                    Err(e) => table_line!(
-                        table,
+                    Err(e) => emit!(
+                        out,
                         "| {dim} | {solver} | ~{n} | — | — | failed: {e} | — | — | — | — | — |"
                     ),
                 }
             }
         }
-        return Ok(table);
+        return Ok(());
     }
     if what == "dam-break" {
         let path = crate::study::project_path("cases/dam_break_2d_bench.toml");
-        table_line!(
-            table,
+        emit!(
+            out,
             "whole run of {} with each solver, {} threads",
             path.display(),
             rayon::current_num_threads()
         );
-        table_line!(
-            table,
-            "| solver | steps | wall s | neighbours s | assembly s | solve s | rest s |"
+        emit!(
+            out,
+            "| solver | steps | wall s | neighbours s | assembly s | solve s (symbolic, factor) | rest s |"
         );
-        table_line!(table, "|---|---|---|---|---|---|---|");
-        for solver in ["cholesky", "pcg-jacobi", "pcg-ic0"] {
+        emit!(out, "|---|---|---|---|---|---|---|");
+        for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
             let scene = Scene::load(&path, &[format!("fluid.solver={solver}")])?;
             let mut sim = crate::sim::Simulation::<2>::new(scene)?;
             let t0 = Instant::now();
-            let mut sums = [0.0f64; 4];
+            let mut sums = [0.0f64; 6];
             while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
                 let r = sim.step_once()?;
                 sums[0] += r.wall_neighbours_s;
@@ -181,35 +187,39 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                     sums[1] += p.wall_assembly_s;
                     sums[2] += p.wall_solve_s;
                     sums[3] += p.wall_rest_s;
+                    sums[4] += p.wall_solve_setup_s;
+                    sums[5] += p.wall_solve_factor_s;
                 }
             }
-            table_line!(
-                table,
-                "| {solver} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            emit!(
+                out,
+                "| {solver} | {} | {:.2} | {:.2} | {:.2} | {:.2} ({:.2}, {:.2}) | {:.2} |",
                 sim.step,
                 t0.elapsed().as_secs_f64(),
                 sums[0],
                 sums[1],
                 sums[2],
+                sums[4],
+                sums[5],
                 sums[3]
             );
         }
-        return Ok(table);
+        return Ok(());
     }
     if what == "neighbours" {
         let sizes: Vec<usize> = (4..=max_exp.max(4)).map(|e| 10usize.pow(e)).collect();
         let mut rows = crate::bench::neighbours::<2>(&sizes, 11_000);
         rows.extend(crate::bench::neighbours::<3>(&sizes, 11_000));
-        table_line!(
-            table,
+        emit!(
+            out,
             "neighbour search: cell list, h = 1.3 dx (radius 2.6 dx), jittered lattice, {} threads",
             rayon::current_num_threads()
         );
-        table_line!(
-            table,
+        emit!(
+            out,
             "| dim | particles | neighbours/particle | build ns/particle | traversal ns/particle | total ms | brute force ms | cell list / brute force |"
         );
-        table_line!(table, "|---|---|---|---|---|---|---|---|");
+        emit!(out, "|---|---|---|---|---|---|---|---|");
         for r in rows {
             let total = r.build_s + r.traverse_s;
             let brute = r
@@ -220,8 +230,8 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
                 .brute_s
                 .map(|b| format!("{:.4}", total / b))
                 .unwrap_or_else(|| "—".into());
-            table_line!(
-                table,
+            emit!(
+                out,
                 "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {brute} | {ratio} |",
                 r.dim,
                 r.n,
@@ -232,5 +242,5 @@ pub fn table(what: &str, max_exp: u32) -> Result<String, SimError> {
             );
         }
     }
-    Ok(table)
+    Ok(())
 }
