@@ -56,12 +56,14 @@ fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
                 None => rest,
             };
             for item in group.split(',') {
+                let item = item.trim_start();
                 let name: String = item
-                    .trim_start()
                     .chars()
                     .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
                     .collect();
-                if !name.is_empty() && name != from {
+                // `crate::a_macro!` names a macro at the crate root, not a module.
+                let is_macro = item[name.len()..].starts_with('!');
+                if !name.is_empty() && name != from && !is_macro {
                     targets.insert(name);
                 }
                 if !rest.starts_with('{') {
