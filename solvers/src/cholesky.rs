@@ -12,10 +12,10 @@ use std::time::Instant;
 /// is read as the CSC of the same matrix; only its lower triangle is used.
 ///
 /// The numeric factorisation and the solve run sequentially unless [`Cholesky::parallel`]: on the
-/// 2-core machines this project is measured on, faer's parallel supernodal factorisation of PPE
-/// and thermal systems of 10³–10⁵ unknowns took 1.7–3.5 × as long as the sequential one
-/// (`isph bench ppe`, rows `cholesky` and `cholesky-parallel`), and the other phases of a step
-/// run in parallel around it anyway.
+/// 2-core machines this project is measured on, faer's parallel factorisation made the PPE solve of
+/// a still-water tank 3.3 × as slow in 2-D (10⁴ unknowns) and 1.15 × in 3-D (1.6·10⁴)
+/// (`isph bench ppe --max-exp 4`, rows `cholesky` and `cholesky-parallel`), and the other phases
+/// of a step run in parallel around it anyway.
 #[derive(Default)]
 pub struct Cholesky {
     /// Factorise and solve with faer's rayon parallelism.

@@ -22,6 +22,17 @@ pub struct Series {
     pub style: Style,
 }
 
+impl Series {
+    /// Reference data drawn as points, those with x ≤ `x_max` (the range of the plot).
+    pub fn reference(name: String, points: &[(f64, f64)], x_max: f64) -> Self {
+        Series {
+            name,
+            points: points.iter().copied().filter(|p| p.0 <= x_max).collect(),
+            style: Style::Points,
+        }
+    }
+}
+
 /// Axis scaling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scale {

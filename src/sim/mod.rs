@@ -432,11 +432,10 @@ impl<const D: usize> Simulation<D> {
         frames += 1;
         let mut next_output = interval;
         let mut last_frame_step = self.step;
-        // The last state that passed the checks: the particles and every module's frame fields
-        // (temperature, surface flags …) of one step, not the particles of step n − 1 beside the
-        // temperatures of the failed step n.
+        // The last state that passed the checks. The modules keep their per-particle state in the
+        // particles, so this one copy restores all of it (positions of step n − 1 never meet
+        // temperatures of the failed step n), and the frame fields are derived from it.
         let mut last_good = self.particles.clone();
-        let mut last_good_fields = self.module_fields();
         let (mut last_t, mut last_step) = (self.t, self.step);
         let status = loop {
             if stop.load(Ordering::Relaxed) {
@@ -454,17 +453,10 @@ impl<const D: usize> Simulation<D> {
                 Err(SimError::Output(e)) => return Err(SimError::Output(e)),
                 Err(e) => {
                     // Hand over the last state that passed the checks, unless it is already out.
-                    // (The modules keep the failed step's fields; the particles, time and step go back.)
                     self.particles = last_good;
                     (self.t, self.step) = (last_t, last_step);
                     if last_step != last_frame_step {
-                        let frame = Frame::from_particles(
-                            &self.particles,
-                            last_t,
-                            last_step,
-                            last_good_fields,
-                        );
-                        observer.frame(&frame)?;
+                        observer.frame(&self.frame())?;
                         frames += 1;
                     }
                     break Status::Failed(e.to_string());
@@ -479,7 +471,6 @@ impl<const D: usize> Simulation<D> {
                 }
             }
             last_good.clone_from(&self.particles);
-            last_good_fields = self.module_fields();
             (last_t, last_step) = (self.t, self.step);
         };
         if matches!(status, Status::Completed | Status::Interrupted) && last_frame_step != self.step

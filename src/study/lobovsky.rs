@@ -296,10 +296,8 @@ pub fn study(
      -> Result<(), StudyError> {
         let mut series: Vec<Series> = refs
             .iter()
-            .map(|r| Series {
-                name: format!("Lobovsky et al. 2014 ({})", r.name),
-                points: r.points.iter().copied().filter(|p| p.0 <= 8.0).collect(),
-                style: Style::Points,
+            .map(|r| {
+                Series::reference(format!("Lobovsky et al. 2014 ({})", r.name), &r.points, 8.0)
             })
             .collect();
         series.extend(sims.into_iter().map(|(name, points)| Series {

@@ -188,11 +188,7 @@ pub fn study(
     create_dir(out)?;
     let mut series: Vec<Series> = refs
         .iter()
-        .map(|r| Series {
-            name: format!("Martin & Moyce 1952 ({})", r.name),
-            points: r.points.iter().copied().filter(|p| p.0 <= 3.5).collect(),
-            style: Style::Points,
-        })
+        .map(|r| Series::reference(format!("Martin & Moyce 1952 ({})", r.name), &r.points, 3.5))
         .collect();
     let mut rows = Vec::new();
     for (k, &dx) in dxs.iter().enumerate() {
