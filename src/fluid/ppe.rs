@@ -17,11 +17,12 @@
 //!   implicitly so the matrix stays symmetric).
 //!
 //! Rows next to the free surface also see ghosts of the fluid reflected across the local surface
-//! plane at p = −p_image ([`surface_planes`]), which stand for the air the support is missing.
+//! plane at p = −p_image ([`super::surface::planes`]), which stand for the air the support is missing.
 //!
 //! A connected group of unknowns that touches no Dirichlet particle (a closed box full of fluid)
 //! makes the matrix singular; its highest particle is pinned to p = 0, which fixes the free constant.
 
+use super::surface::ghost_offset;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use rayon::prelude::*;
@@ -113,13 +114,16 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         }
     }
     let pinned = pin_floating_groups(parts, inp.pairs, &mut role, &particle_of);
-    let planes = surface_planes(inp, &role);
+    let planes =
+        super::surface::planes(parts, inp.pairs, inp.surface, inp.normal, inp.volume, |a| {
+            parts.kind[a] == Kind::Fluid && matches!(role[a], Role::Unknown(_))
+        });
     let laplacian = |r: f64| kernel.laplacian_factor(r) / inp.laplacian_factor;
     // Weight of the ghost of particle c in the row of particle a, K = −2 V_a V_c F(|x_a − x_c'|)
-    // ([`ghost_distance`]). `d` is x_c − x_a.
+    // ([`super::surface::ghost_offset`]). `d` is x_c − x_a.
     let ghost = |a: usize, c: usize, d: Vector<D>| -> f64 {
-        match ghost_distance(parts, inp.volume, planes[a], c, d, kernel.support()) {
-            Some(r) => -2.0 * inp.volume[a] * inp.volume[c] * laplacian(r),
+        match ghost_offset(parts, inp.volume, planes[a], c, d, kernel.support()) {
+            Some(o) => -2.0 * inp.volume[a] * inp.volume[c] * laplacian(o.norm()),
             None => 0.0,
         }
     };
@@ -172,8 +176,8 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                     Some(_) => {
                         // Σ m_c W over the ghosts of the neighbours and of the particle itself.
                         let ghost_mass = |c: usize, d: Vector<D>| {
-                            ghost_distance(parts, inp.volume, planes[a], c, d, kernel.support())
-                                .map_or(0.0, |r| parts.mass[c] * kernel.w(r))
+                            ghost_offset(parts, inp.volume, planes[a], c, d, kernel.support())
+                                .map_or(0.0, |o| parts.mass[c] * kernel.w(o.norm()))
                         };
                         let mut ghosts = 0.0;
                         inp.pairs
@@ -208,96 +212,6 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         particle_of,
         pinned,
     }
-}
-
-/// The local free-surface plane of each fluid unknown with free-surface neighbours, as (q, n): q the
-/// offset from the particle to the kernel-weighted centroid of those neighbours, n the unit normal
-/// of the plane fitted through them (the direction of least weighted variance of their positions),
-/// turned to point out of the fluid as their surface normals do. Where the neighbours spread over
-/// less than a quarter spacing (standard deviation) in some direction of the plane (one surface particle in 2-D, a line of
-/// them in 3-D) they fix no plane and n is the weighted mean of their normals. Ghosts reflected
-/// across this plane stand for the missing air (methods.md §2.3): with p = 0 on the plane and
-/// p_ghost = −p_image, a pressure linear in the depth continues linearly, so the Brookshaw
-/// Laplacian of a hydrostatic field is exact in every row next to a flat surface — in the
-/// corners too, where the walls above the water tilt the colour-gradient normal. Mirrors through
-/// each surface neighbour are not exact: they leave air sites in the second row's support empty.
-#[allow(clippy::type_complexity)]
-fn surface_planes<const D: usize>(
-    inp: &PpeInput<D>,
-    role: &[Role],
-) -> Vec<Option<(Vector<D>, Vector<D>)>> {
-    let parts = inp.parts;
-    let kernel = inp.pairs.kernel;
-    (0..parts.len())
-        .into_par_iter()
-        .with_min_len(512)
-        .map(|a| {
-            if parts.kind[a] != Kind::Fluid || !matches!(role[a], Role::Unknown(_)) {
-                return None;
-            }
-            let (mut q, mut n, mut w_sum) = (Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0);
-            let mut second = nalgebra::SMatrix::<f64, D, D>::zeros();
-            inp.pairs.for_each(a, |b, r_ab, r| {
-                if inp.surface[b] && parts.kind[b] == Kind::Fluid {
-                    let w = kernel.w(r);
-                    q -= r_ab * w;
-                    second += r_ab * r_ab.transpose() * w;
-                    n += inp.normal[b] * w;
-                    w_sum += w;
-                }
-            });
-            let len = n.norm();
-            if w_sum == 0.0 || len == 0.0 {
-                return None;
-            }
-            let (q, mean_normal) = (q / w_sum, n / len);
-            let covariance = second / w_sum - q * q.transpose();
-            // (Dynamic size: nalgebra's eigen-decomposition is not generic over a const D.)
-            let eigen =
-                nalgebra::DMatrix::from_fn(D, D, |i, j| covariance[(i, j)]).symmetric_eigen();
-            let mut order: Vec<usize> = (0..D).collect();
-            order.sort_by(|&i, &j| eigen.eigenvalues[i].total_cmp(&eigen.eigenvalues[j]));
-            let spacing = inp.volume[a].powf(1.0 / D as f64);
-            let spread = eigen.eigenvalues[order[1]].max(0.0).sqrt();
-            let n = if spread >= 0.25 * spacing {
-                let fitted = Vector::<D>::from_fn(|k, _| eigen.eigenvectors[(k, order[0])]);
-                if fitted.dot(&mean_normal) < 0.0 {
-                    -fitted
-                } else {
-                    fitted
-                }
-            } else {
-                mean_normal
-            };
-            Some((q, n))
-        })
-        .collect()
-}
-
-/// Distance from particle a to the ghost of particle c reflected across a's surface plane `plane`
-/// (offset q and unit normal n, [`surface_planes`]), `d` = x_c − x_a: None when a has no plane, c is
-/// not fluid, c lies beyond the plane or within a quarter of its spacing of it (a particle on the
-/// plane is its own image, a free-surface particle at p = 0, and a ghost beside it would count it
-/// twice), or the ghost falls outside the kernel support `support`.
-fn ghost_distance<const D: usize>(
-    parts: &Particles<D>,
-    volume: &[f64],
-    plane: Option<(Vector<D>, Vector<D>)>,
-    c: usize,
-    d: Vector<D>,
-    support: f64,
-) -> Option<f64> {
-    let (q, n) = plane?;
-    if parts.kind[c] != Kind::Fluid {
-        return None;
-    }
-    let height = (d - q).dot(&n);
-    let spacing = volume[c].powf(1.0 / D as f64);
-    if height > -0.25 * spacing {
-        return None;
-    }
-    let r = (d - n * (2.0 * height)).norm();
-    (r < support).then_some(r)
 }
 
 /// Finds connected groups of unknowns with no Dirichlet neighbour and pins the highest particle of

@@ -139,3 +139,99 @@ pub fn normals<const D: usize>(
         })
         .collect()
 }
+
+/// A local free-surface plane seen from a particle: (q, n), q the offset from the particle to a
+/// point of the plane, n its outward unit normal ([`planes`]).
+pub(crate) type Plane<const D: usize> = (Vector<D>, Vector<D>);
+
+/// The local free-surface plane of each particle for which `wants` holds and that has free-surface
+/// fluid neighbours: q the offset to the kernel-weighted centroid of those neighbours, n the unit
+/// normal of the plane fitted through them (the direction of least weighted variance of their
+/// positions), turned to point out of the fluid as their `normal`s do. Where the neighbours spread
+/// over less than a quarter spacing (standard deviation) in some direction of the plane (one
+/// surface particle in 2-D, a line of them in 3-D) they fix no plane and n is the weighted mean of
+/// their normals. Ghosts reflected across this plane stand for the missing air (methods.md §2.3):
+/// with p = 0 on the plane and p_ghost = −p_image, a pressure linear in the depth continues
+/// linearly, so a hydrostatic field is reproduced in every row next to a flat surface — in the
+/// corners too, where the walls above the water tilt the colour-gradient normal. Mirrors through
+/// each surface neighbour are not exact: they leave air sites in the second row's support empty.
+pub(crate) fn planes<const D: usize>(
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    surface: &[bool],
+    normal: &[Vector<D>],
+    volume: &[f64],
+    wants: impl Fn(usize) -> bool + Sync,
+) -> Vec<Option<Plane<D>>> {
+    let kernel = pairs.kernel;
+    (0..parts.len())
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|a| {
+            if !wants(a) {
+                return None;
+            }
+            let (mut q, mut n, mut w_sum) = (Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0);
+            let mut second = nalgebra::SMatrix::<f64, D, D>::zeros();
+            pairs.for_each(a, |b, r_ab, r| {
+                if surface[b] && parts.kind[b] == Kind::Fluid {
+                    let w = kernel.w(r);
+                    q -= r_ab * w;
+                    second += r_ab * r_ab.transpose() * w;
+                    n += normal[b] * w;
+                    w_sum += w;
+                }
+            });
+            let len = n.norm();
+            if w_sum == 0.0 || len == 0.0 {
+                return None;
+            }
+            let (q, mean_normal) = (q / w_sum, n / len);
+            let covariance = second / w_sum - q * q.transpose();
+            // (Dynamic size: nalgebra's eigen-decomposition is not generic over a const D.)
+            let eigen =
+                nalgebra::DMatrix::from_fn(D, D, |i, j| covariance[(i, j)]).symmetric_eigen();
+            let mut order: Vec<usize> = (0..D).collect();
+            order.sort_by(|&i, &j| eigen.eigenvalues[i].total_cmp(&eigen.eigenvalues[j]));
+            let spacing = volume[a].powf(1.0 / D as f64);
+            let spread = eigen.eigenvalues[order[1]].max(0.0).sqrt();
+            let n = if spread >= 0.25 * spacing {
+                let fitted = Vector::<D>::from_fn(|k, _| eigen.eigenvectors[(k, order[0])]);
+                if fitted.dot(&mean_normal) < 0.0 {
+                    -fitted
+                } else {
+                    fitted
+                }
+            } else {
+                mean_normal
+            };
+            Some((q, n))
+        })
+        .collect()
+}
+
+/// x_a − x_c′ for the ghost c′ of particle c reflected across a's surface plane `plane`
+/// ([`planes`]), `d` = x_c − x_a: None when a has no plane, c is not fluid, c lies beyond the plane
+/// or within a quarter of its spacing of it (a particle on the plane is its own image, a
+/// free-surface particle at p = 0, and a ghost beside it would count it twice), or the ghost falls
+/// outside the kernel support `support`.
+pub(crate) fn ghost_offset<const D: usize>(
+    parts: &Particles<D>,
+    volume: &[f64],
+    plane: Option<Plane<D>>,
+    c: usize,
+    d: Vector<D>,
+    support: f64,
+) -> Option<Vector<D>> {
+    let (q, n) = plane?;
+    if parts.kind[c] != Kind::Fluid {
+        return None;
+    }
+    let height = (d - q).dot(&n);
+    let spacing = volume[c].powf(1.0 / D as f64);
+    if height > -0.25 * spacing {
+        return None;
+    }
+    let offset = -(d - n * (2.0 * height));
+    (offset.norm() < support).then_some(offset)
+}
