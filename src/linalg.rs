@@ -19,9 +19,21 @@ pub enum SolverKind {
     PcgJacobi,
     /// Conjugate gradients, IC(0) preconditioner.
     PcgIc0,
+    /// Conjugate gradients, one smoothed-aggregation AMG V-cycle as preconditioner: iterations
+    /// nearly independent of the size (large 2-D and 3-D systems).
+    PcgAmg,
 }
 
 impl SolverKind {
+    /// Every solver, in the order of the benchmark tables.
+    pub const ALL: [SolverKind; 5] = [
+        SolverKind::Cholesky,
+        SolverKind::CholeskyParallel,
+        SolverKind::PcgJacobi,
+        SolverKind::PcgIc0,
+        SolverKind::PcgAmg,
+    ];
+
     /// The solver object, with `tolerance` and `max_iterations` for the iterative ones.
     pub fn build(self, tolerance: f64, max_iterations: usize) -> Box<dyn LinearSolver> {
         let pcg = |p| {
@@ -34,6 +46,7 @@ impl SolverKind {
             SolverKind::CholeskyParallel => Box::new(Cholesky::parallel()),
             SolverKind::PcgJacobi => pcg(Preconditioner::Jacobi),
             SolverKind::PcgIc0 => pcg(Preconditioner::Ic0),
+            SolverKind::PcgAmg => pcg(Preconditioner::Amg),
         }
     }
 }

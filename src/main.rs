@@ -151,6 +151,10 @@ enum Cmd {
         /// Largest size as a power of ten (default 6).
         #[arg(long, default_value_t = 6)]
         max_exp: u32,
+        /// `ppe`: also write each system as Matrix Market files into this directory (the input of
+        /// bench/peer/pyamg_ppe.sh).
+        #[arg(long)]
+        export: Option<PathBuf>,
     },
 }
 
@@ -248,11 +252,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Cmd::Bench { what, max_exp } => {
+        Cmd::Bench {
+            what,
+            max_exp,
+            export,
+        } => {
             if cfg!(debug_assertions) {
                 eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
             }
-            isph::bench::tables::table(&what, max_exp, &mut |line| println!("{line}"))?;
+            isph::bench::tables::table(&what, max_exp, export.as_deref(), &mut |line| {
+                println!("{line}")
+            })?;
             Ok(())
         }
     }

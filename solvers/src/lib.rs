@@ -6,7 +6,9 @@
 //!   pattern is unchanged (a frozen thermal system); symbolic, numeric and solve phases are timed apart.
 //! - [`Pcg`]: preconditioned conjugate gradients (Hestenes & Stiefel 1952) with Jacobi or IC(0)
 //!   (Meijerink & van der Vorst 1977) preconditioning, relative tolerance, iteration cap, warm start,
-//!   parallel SpMV, and reductions in fixed chunks so results do not depend on the thread count.
+//!   parallel SpMV, and reductions in fixed chunks so results do not depend on the thread count;
+//!   or with one V-cycle of smoothed-aggregation algebraic multigrid ([`Amg`], Vaněk, Mandel &
+//!   Brezina 1996), whose iteration count hardly grows with the size of the system.
 //!
 //! Every failure is a [`SolveError`] value: not positive definite, NaN/Inf in the input, no
 //! convergence within the cap (with the residual reached), mismatched sizes.
@@ -14,14 +16,16 @@
 // `!(x > 0.0)` is meant: it is true for NaN too. Index loops mirror the algorithms' notation.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
+mod amg;
 mod cholesky;
 mod ic0;
 mod pcg;
 mod vecops;
 
+pub use amg::Amg;
 pub use cholesky::Cholesky;
 pub use ic0::Ic0;
-pub use pcg::{Pcg, Preconditioner};
+pub use pcg::{AMG_STRENGTH, AMG_SWEEPS, Pcg, Preconditioner};
 pub use vecops::{dot, norm, spmv};
 
 use sprs::CsMat;

@@ -1,5 +1,6 @@
 //! Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad 2003, Alg. 9.1).
 
+use crate::amg::Amg;
 use crate::ic0::Ic0;
 use crate::vecops::{dot, norm, spmv, zip_apply};
 use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
@@ -13,7 +14,17 @@ pub enum Preconditioner {
     Jacobi,
     /// Incomplete Cholesky with zero fill.
     Ic0,
+    /// One smoothed-aggregation AMG V-cycle ([`Amg`]).
+    Amg,
 }
+
+/// Strength threshold θ of the AMG preconditioner ([`Amg`]): chosen on the PPE matrices of
+/// `isph bench ppe --export` (2-D and 3-D tanks of 10^4 unknowns): θ = 0.1–0.3 give the same
+/// hierarchy and 10–14 iterations to 1e-8; 0.5 coarsens half as fast for one iteration less.
+pub const AMG_STRENGTH: f64 = 0.25;
+
+/// Jacobi sweeps before and after each coarse correction of the AMG V-cycle.
+pub const AMG_SWEEPS: usize = 2;
 
 /// Conjugate gradients with a preconditioner, a relative tolerance ‖r‖ ≤ tol ‖b‖ and an iteration cap.
 #[derive(Debug, Clone)]
@@ -43,16 +54,18 @@ impl Pcg {
 enum Built {
     Jacobi(Vec<f64>),
     Ic0(Ic0),
+    Amg(Box<Amg>),
 }
 
 impl Built {
-    fn apply(&self, r: &[f64], z: &mut [f64]) {
+    fn apply(&mut self, r: &[f64], z: &mut [f64]) {
         match self {
             Built::Jacobi(inv) => {
                 z.copy_from_slice(r);
                 zip_apply(z, inv, |zi, di| zi * di);
             }
             Built::Ic0(f) => f.apply(r, z),
+            Built::Amg(m) => m.apply(r, z),
         }
     }
 }
@@ -62,6 +75,7 @@ impl LinearSolver for Pcg {
         let p = match self.preconditioner {
             Preconditioner::Jacobi => "jacobi",
             Preconditioner::Ic0 => "ic0",
+            Preconditioner::Amg => "amg",
         };
         format!("pcg-{p}({:.0e})", self.tolerance)
     }
@@ -75,7 +89,7 @@ impl LinearSolver for Pcg {
         let mut stats = check_input(a, b, x, self.warm_start)?;
         let n = b.len();
         let t0 = Instant::now();
-        let pre = match self.preconditioner {
+        let mut pre = match self.preconditioner {
             Preconditioner::Jacobi => {
                 let mut inv = vec![0.0; n];
                 for (i, row) in a.outer_iterator().enumerate() {
@@ -94,6 +108,7 @@ impl LinearSolver for Pcg {
                 stats.factor_nnz = f.nnz();
                 Built::Ic0(f)
             }
+            Preconditioner::Amg => Built::Amg(Box::new(Amg::new(a, AMG_STRENGTH, AMG_SWEEPS)?)),
         };
         stats.setup_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();

@@ -10,7 +10,12 @@ const CHUNK: usize = 8192;
 /// small systems do not wake the thread pool several times per iteration.
 pub const PARALLEL_MIN: usize = 20_000;
 
-/// y = A x for CSR `a`, rows in parallel for large systems.
+/// Stored nonzeros above which [`spmv`] runs rows in parallel even for fewer than
+/// [`PARALLEL_MIN`] rows (a prolongator's transpose: few rows, long ones).
+const PARALLEL_NNZ: usize = 100_000;
+
+/// y = A x for CSR `a`, rows in parallel for large systems (each row summed in order, so the
+/// result is the same either way).
 pub fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
     let ip = a.indptr();
     let ip = ip.raw_storage();
@@ -22,7 +27,7 @@ pub fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
         }
         s
     };
-    if y.len() < PARALLEL_MIN {
+    if y.len() < PARALLEL_MIN && a.nnz() < PARALLEL_NNZ {
         y.iter_mut().enumerate().for_each(|(i, yi)| *yi = row(i));
     } else {
         y.par_iter_mut()

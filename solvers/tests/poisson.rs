@@ -3,6 +3,8 @@
 //! the second differences have no truncation error). The discrete solution therefore equals u at the
 //! nodes up to solver error, which is what these tests measure.
 
+#![allow(clippy::needless_range_loop)]
+
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner, SolveError};
 use sprs::{CsMat, TriMat};
 
@@ -66,7 +68,11 @@ fn all_solvers_reproduce_the_manufactured_solution() {
             "{dim}-D factor nnz {}",
             s.factor_nnz
         );
-        for pre in [Preconditioner::Jacobi, Preconditioner::Ic0] {
+        for pre in [
+            Preconditioner::Jacobi,
+            Preconditioner::Ic0,
+            Preconditioner::Amg,
+        ] {
             let tol = 1e-10;
             let mut x = vec![0.0; b.len()];
             let st = Pcg::new(pre, tol).solve(&a, &b, &mut x).unwrap();
@@ -138,6 +144,7 @@ fn solvers() -> Vec<Box<dyn LinearSolver>> {
         Box::new(Cholesky::new()),
         Box::new(Pcg::new(Preconditioner::Jacobi, 1e-8)),
         Box::new(Pcg::new(Preconditioner::Ic0, 1e-8)),
+        Box::new(Pcg::new(Preconditioner::Amg, 1e-8)),
     ]
 }
 
@@ -243,12 +250,54 @@ fn results_do_not_depend_on_the_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut x = vec![0.0; b.len()];
-            Pcg::new(Preconditioner::Jacobi, 1e-10)
-                .solve(&a, &b, &mut x)
-                .unwrap();
-            x
+            [Preconditioner::Jacobi, Preconditioner::Amg].map(|p| {
+                let mut x = vec![0.0; b.len()];
+                Pcg::new(p, 1e-10).solve(&a, &b, &mut x).unwrap();
+                x
+            })
         })
     };
     assert_eq!(run(1), run(2));
+}
+
+/// Smoothed-aggregation AMG-PCG: the manufactured solution to the tolerance's accuracy, and an
+/// iteration count that hardly grows when the grid is refined (the point of multigrid: IC(0)'s
+/// count doubles with each halving of h). Bound from the aim: ≤ 1.5× the count of a grid
+/// with 16× fewer unknowns in 2-D (8× in 3-D).
+#[test]
+fn amg_iterations_hardly_grow_under_refinement() {
+    for (dim, coarse, fine) in [(2, 64, 256), (3, 16, 32)] {
+        let mut counts = Vec::new();
+        for m in [coarse, fine] {
+            let (a, b, u) = poisson(dim, m);
+            let mut x = vec![0.0; b.len()];
+            let mut solver = Pcg::new(Preconditioner::Amg, 1e-10);
+            solver.warm_start = false;
+            let s = solver.solve(&a, &b, &mut x).unwrap();
+            let scale = 0.25f64.powi(dim as i32);
+            assert!(
+                max_diff(&x, &u) < 1e-7 * scale,
+                "{dim}-D m = {m}: error {} after {} iterations",
+                max_diff(&x, &u),
+                s.iterations
+            );
+            let mut ic0 = vec![0.0; b.len()];
+            let mut solver = Pcg::new(Preconditioner::Ic0, 1e-10);
+            solver.warm_start = false;
+            let t = solver.solve(&a, &b, &mut ic0).unwrap();
+            println!(
+                "{dim}-D {} unknowns: AMG {} iterations, IC(0) {}",
+                b.len(),
+                s.iterations,
+                t.iterations
+            );
+            counts.push(s.iterations);
+        }
+        assert!(
+            counts[1] as f64 <= 1.5 * counts[0] as f64,
+            "{dim}-D: {} iterations on the fine grid against {} on the coarse one",
+            counts[1],
+            counts[0]
+        );
+    }
 }

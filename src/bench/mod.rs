@@ -117,7 +117,7 @@ pub fn neighbours<const D: usize>(sizes: &[usize], brute_max: usize) -> Vec<Neig
     rows
 }
 
-/// One row of the PPE benchmark: the cost of one pressure step on a still-water tank.
+/// One row of the PPE benchmark: one solver on one pressure system, from a zero start.
 #[derive(Debug, Clone)]
 pub struct PpeRow {
     /// Dimension.
@@ -128,18 +128,23 @@ pub struct PpeRow {
     pub unknowns: usize,
     /// Stored nonzeros of the matrix.
     pub nnz: usize,
-    /// Neighbour search [s].
-    pub neighbours_s: f64,
-    /// Assembly [s].
-    pub assembly_s: f64,
-    /// Solve (set-up, factorisation and solve or iterations) [s].
-    pub solve_s: f64,
-    /// Of which symbolic analysis or preconditioner set-up [s].
+    /// Symbolic analysis or preconditioner set-up [s].
     pub setup_s: f64,
+    /// Numeric factorisation [s] (Cholesky).
+    pub factor_s: f64,
+    /// Triangular solves or iterations [s].
+    pub solve_s: f64,
     /// Iterations (1 for Cholesky).
-    pub iterations: u64,
+    pub iterations: usize,
     /// Relative residual reached.
     pub residual: f64,
+}
+
+impl PpeRow {
+    /// Set-up, factorisation and solve together [s].
+    pub fn total_s(&self) -> f64 {
+        self.setup_s + self.factor_s + self.solve_s
+    }
 }
 
 /// A still-water tank whose fluid column holds about `n` particles (square/cube column, dx = 1 cm).
@@ -202,31 +207,42 @@ tolerance = 1e-8
     Ok(scene)
 }
 
-/// Times the second step of a still-water tank of about `n` fluid particles (the first fills the
-/// warm start and the symbolic cache, as in a running simulation).
-pub fn ppe_step<const D: usize>(n: usize, solver: &str) -> Result<PpeRow, crate::sim::SimError> {
-    let scene = tank_scene(D, n, solver)?;
+/// The pressure system of the first step of a still-water tank of about `n` fluid particles
+/// ([`tank_scene`]): the matrix every solver of the PPE table is given.
+pub fn ppe_system<const D: usize>(
+    n: usize,
+) -> Result<crate::fluid::ppe::PpeSystem, crate::sim::SimError> {
+    let scene = tank_scene(D, n, "cholesky")?;
     let mut sim = crate::sim::Simulation::<D>::new(scene)?;
-    sim.step_once()?;
-    let r = sim.step_once()?;
-    let fluid = r.fluid.as_ref();
-    let projection = fluid.and_then(|f| match &f.details {
-        Some(crate::fluid::SchemeDetails::Projection(p)) => Some(p),
-        _ => None,
-    });
-    let p =
-        |f: fn(&crate::fluid::projection::ProjectionReport) -> f64| projection.map_or(f64::NAN, f);
+    let dt = sim.next_dt();
+    sim.pressure_system(dt).ok_or_else(|| {
+        crate::sim::SimError::Scene(crate::scene::SceneError::invalid(
+            "fluid.scheme",
+            "ppe",
+            "the bench tank has no pressure system",
+        ))
+    })
+}
+
+/// Solves `sys` with a fresh `solver` (no cached analysis) from p = 0, tolerance 1e-8.
+pub fn ppe_solve(
+    dim: usize,
+    sys: &crate::fluid::ppe::PpeSystem,
+    solver: crate::linalg::SolverKind,
+) -> Result<PpeRow, isph_solvers::SolveError> {
+    let mut s = solver.build(1e-8, 10_000);
+    let mut x = vec![0.0; sys.b.len()];
+    let st = s.solve(&sys.a, &sys.b, &mut x)?;
     Ok(PpeRow {
-        dim: D,
-        solver: solver.to_string(),
-        unknowns: projection.map_or(0, |p| p.unknowns),
-        nnz: projection.map_or(0, |p| p.nnz),
-        neighbours_s: r.wall_neighbours_s,
-        assembly_s: p(|p| p.wall_assembly_s),
-        solve_s: p(|p| p.wall_solve_s),
-        setup_s: p(|p| p.wall_solve_setup_s),
-        iterations: fluid.map_or(0, |f| f.iterations as u64),
-        residual: p(|p| p.residual),
+        dim,
+        solver: s.name(),
+        unknowns: st.unknowns,
+        nnz: st.nnz,
+        setup_s: st.setup_s,
+        factor_s: st.factor_s,
+        solve_s: st.solve_s,
+        iterations: st.iterations,
+        residual: st.residual,
     })
 }
 

@@ -1,8 +1,10 @@
 //! The benchmark tables of `isph bench`: each measurement of [`super`] run over its sizes and
 //! solvers, with the ratio to the baseline measured in the same run.
 
+use crate::linalg::SolverKind;
 use crate::scene::Scene;
 use crate::sim::SimError;
+use std::path::Path;
 use std::time::Instant;
 
 /// Writes the line `format!(…)` to the table's sink.
@@ -13,52 +15,79 @@ macro_rules! emit {
 }
 
 /// The markdown table of benchmark `what` (`ppe`, `dem`, `thermal`, `dam-break`, `neighbours`)
-/// up to 10^`max_exp` particles, line by line to `out` as each row is measured.
-pub fn table(what: &str, max_exp: u32, out: &mut dyn FnMut(&str)) -> Result<(), SimError> {
+/// up to 10^`max_exp` particles, line by line to `out` as each row is measured. With `export`, the
+/// PPE benchmark also writes each system as Matrix Market files into that directory
+/// ([`export_system`]).
+pub fn table(
+    what: &str,
+    max_exp: u32,
+    export: Option<&Path>,
+    out: &mut dyn FnMut(&str),
+) -> Result<(), SimError> {
     if what == "ppe" {
         emit!(
             out,
-            "PPE step on a still-water tank (second step: warm start and symbolic cache filled), {} threads",
+            "PPE of the first step of a still-water tank, solved from p = 0 to a relative residual of 1e-8 by a fresh solver (no cached analysis), {} threads",
             rayon::current_num_threads()
         );
         emit!(
             out,
-            "| dim | solver | unknowns | nnz | neighbours ms | assembly ms | solve ms (of which set-up) | iterations | residual |"
+            "| dim | solver | unknowns | nnz | set-up ms | factor ms | solve ms | total ms | µs / unknown | iterations | residual | vs cholesky |"
         );
-        emit!(out, "|---|---|---|---|---|---|---|---|---|");
-        let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 4), (3, 5)]
+        emit!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 4), (3, 5), (3, 6)]
             .into_iter()
             .filter(|(_, e)| *e <= max_exp)
             .map(|(d, e)| (d, 10usize.pow(e)))
             .collect();
         for (dim, n) in cases {
-            for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
-                let row = if dim == 2 {
-                    crate::bench::ppe_step::<2>(n, solver)
-                } else {
-                    crate::bench::ppe_step::<3>(n, solver)
-                };
-                match row {
-                    Ok(r) => emit!(
+            let sys = if dim == 2 {
+                crate::bench::ppe_system::<2>(n)?
+            } else {
+                crate::bench::ppe_system::<3>(n)?
+            };
+            if let Some(dir) = export {
+                export_system(dir, dim, n, &sys)?;
+            }
+            let mut baseline = None;
+            for solver in SolverKind::ALL {
+                // A Cholesky factor of a 3-D system of 10^6 unknowns does not fit in memory here.
+                let direct = matches!(solver, SolverKind::Cholesky | SolverKind::CholeskyParallel);
+                if direct && (dim == 3 && n > 100_000 || n > 1_000_000) {
+                    emit!(
                         out,
-                        "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} ({:.1}) | {} | {:.1e} |",
-                        r.dim,
-                        r.solver,
-                        r.unknowns,
-                        r.nnz,
-                        r.neighbours_s * 1e3,
-                        r.assembly_s * 1e3,
-                        r.solve_s * 1e3,
-                        r.setup_s * 1e3,
-                        r.iterations,
-                        r.residual
-                    ),
-                    Err(e) => {
+                        "| {dim} | {solver:?} | {} | {} | skipped: a direct factor of this size does not fit | — | — | — | — | — | — | — |",
+                        sys.b.len(),
+                        sys.a.nnz()
+                    );
+                    continue;
+                }
+                match crate::bench::ppe_solve(dim, &sys, solver) {
+                    Ok(r) => {
+                        let base = *baseline.get_or_insert(r.total_s());
                         emit!(
                             out,
-                            "| {dim} | {solver} | ~{n} | — | — | — | failed: {e} | — | — |"
+                            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1e} | {:.2} |",
+                            r.dim,
+                            r.solver,
+                            r.unknowns,
+                            r.nnz,
+                            r.setup_s * 1e3,
+                            r.factor_s * 1e3,
+                            r.solve_s * 1e3,
+                            r.total_s() * 1e3,
+                            r.total_s() * 1e6 / r.unknowns.max(1) as f64,
+                            r.iterations,
+                            r.residual,
+                            r.total_s() / base
                         )
                     }
+                    Err(e) => emit!(
+                        out,
+                        "| {dim} | {solver:?} | {} | {} | failed: {e} | — | — | — | — | — | — | — |",
+                        sys.b.len(),
+                        sys.a.nnz()
+                    ),
                 }
             }
         }
@@ -126,7 +155,13 @@ pub fn table(what: &str, max_exp: u32, out: &mut dyn FnMut(&str)) -> Result<(), 
             .collect();
         for (dim, n) in cases {
             let mut baseline = None;
-            for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
+            for solver in [
+                "cholesky",
+                "cholesky-parallel",
+                "pcg-jacobi",
+                "pcg-ic0",
+                "pcg-amg",
+            ] {
                 let row = if dim == 2 {
                     crate::bench::thermal_step::<2>(n, solver)
                 } else {
@@ -173,7 +208,13 @@ pub fn table(what: &str, max_exp: u32, out: &mut dyn FnMut(&str)) -> Result<(), 
             "| solver | steps | wall s | neighbours s | assembly s | solve s (symbolic, factor) | rest s |"
         );
         emit!(out, "|---|---|---|---|---|---|---|");
-        for solver in ["cholesky", "cholesky-parallel", "pcg-jacobi", "pcg-ic0"] {
+        for solver in [
+            "cholesky",
+            "cholesky-parallel",
+            "pcg-jacobi",
+            "pcg-ic0",
+            "pcg-amg",
+        ] {
             let scene = Scene::load(&path, &[format!("fluid.solver={solver}")])?;
             let mut sim = crate::sim::Simulation::<2>::new(scene)?;
             let t0 = Instant::now();
@@ -242,5 +283,35 @@ pub fn table(what: &str, max_exp: u32, out: &mut dyn FnMut(&str)) -> Result<(), 
             );
         }
     }
+    Ok(())
+}
+
+/// Writes the pressure system of the `dim`-D tank of about `n` particles as
+/// `DIR/ppe_{dim}d_{n}_A.mtx` (coordinate, general) and `DIR/ppe_{dim}d_{n}_b.mtx` (array), the
+/// inputs of `bench/peer/pyamg_ppe.sh`.
+pub fn export_system(
+    dir: &Path,
+    dim: usize,
+    n: usize,
+    sys: &crate::fluid::ppe::PpeSystem,
+) -> Result<(), SimError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source: std::io::Error| {
+            SimError::Output(crate::output::OutputError::Io { path, source })
+        }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let matrix = dir.join(format!("ppe_{dim}d_{n}_A.mtx"));
+    let rhs = dir.join(format!("ppe_{dim}d_{n}_b.mtx"));
+    sprs::io::write_matrix_market(&matrix, &sys.a).map_err(io(&matrix))?;
+    let mut text = format!(
+        "%%MatrixMarket matrix array real general\n{} 1\n",
+        sys.b.len()
+    );
+    for v in &sys.b {
+        text.push_str(&format!("{v:e}\n"));
+    }
+    std::fs::write(&rhs, text).map_err(io(&rhs))?;
     Ok(())
 }

@@ -203,6 +203,18 @@ impl<const D: usize> Fluid<D> {
             .fold(0.0, f64::max)
     }
 
+    /// The pressure system the scheme would solve in a step of length `dt` ([`PressureScheme::pressure_system`]).
+    pub fn pressure_system(
+        &mut self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        loads: &Loads<D>,
+        dt: f64,
+    ) -> Option<ppe::PpeSystem> {
+        self.scheme
+            .pressure_system(&mut self.core, parts, pairs, loads, dt)
+    }
+
     /// One step of length `dt` of the scene's pressure scheme on the pairs of the current positions.
     pub fn step(
         &mut self,

@@ -5,12 +5,12 @@
 use super::scheme::PressureScheme;
 use super::spec::{FluidSpec, GradientKind, SourceKind};
 use super::{
-    FluidCore, FluidError, FluidReport, PositionUpdate, SchemeDetails, StepEnd, divergence, kick,
-    ppe,
+    Correction, FluidCore, FluidError, FluidReport, PositionUpdate, SchemeDetails, StepEnd,
+    divergence, kick, ppe,
 };
 use crate::models::Loads;
 use crate::operators::Pairs;
-use crate::particles::Particles;
+use crate::particles::{Particles, Vector};
 use crate::setup::SceneError;
 use serde::Serialize;
 use std::time::Instant;
@@ -86,6 +86,18 @@ impl<const D: usize> PressureScheme<D> for Projection {
         format!("ppe:{}", self.solver.name())
     }
 
+    /// The pressure system of the next step, assembled but not solved.
+    fn pressure_system(
+        &self,
+        core: &mut FluidCore<D>,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        loads: &Loads<D>,
+        dt: f64,
+    ) -> Option<ppe::PpeSystem> {
+        Some(self.prepare(core, parts, pairs, loads, dt).sys)
+    }
+
     /// One projection step of length `dt` on the pairs of the current positions.
     fn step(
         &mut self,
@@ -95,46 +107,18 @@ impl<const D: usize> PressureScheme<D> for Projection {
         loads: &Loads<D>,
         dt: f64,
     ) -> Result<FluidReport, FluidError> {
-        let t_start = Instant::now();
         let n = parts.len();
-        core.summation_density(parts, pairs);
-        let volume = core.rest_volumes(parts);
-        let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
-        let u_star = core.predictor(parts, pairs, loads, dt);
-        let correction = core.correction(parts, pairs, &volume);
-        // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
-        // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
-        // pair makes the projection non-normal and lets wall modes grow.
-        let div_operator = match self.gradient {
-            GradientKind::Symmetric => None,
-            GradientKind::Corrected => Some(correction.as_slice()),
-        };
-        let div_u = divergence(
-            parts,
-            pairs,
-            &volume,
-            &u_star,
-            div_operator,
-            core.gradient_factor,
-        );
-        let t_pre = t_start.elapsed().as_secs_f64();
-
-        let t0 = Instant::now();
-        let sys = ppe::assemble(&ppe::PpeInput {
-            parts,
-            pairs,
-            volume: &volume,
-            surface: &surface,
-            normal: &normal,
-            div_u: &div_u,
-            rho0: &parts.fluid.rho0,
-            gravity: core.gravity,
-            alpha: self.alpha,
-            dt,
-            laplacian_factor: core.laplacian_factor,
-            lattice_sum: core.lattice_sum,
-        });
-        let t_assembly = t0.elapsed().as_secs_f64();
+        let Prepared {
+            sys,
+            volume,
+            surface,
+            near_surface,
+            normal,
+            u_star,
+            correction,
+            t_pre,
+            t_assembly,
+        } = self.prepare(core, parts, pairs, loads, dt);
         let t1 = Instant::now();
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
         let stats = self
@@ -214,5 +198,82 @@ impl<const D: usize> PressureScheme<D> for Projection {
             wall_rest_s: t_rest,
         }));
         Ok(report)
+    }
+}
+
+/// What the first half of a projection step produces: the assembled system and the fields the
+/// corrector needs, with the phase times so far.
+struct Prepared<const D: usize> {
+    sys: ppe::PpeSystem,
+    volume: Vec<f64>,
+    surface: Vec<bool>,
+    near_surface: Vec<bool>,
+    normal: Vec<Vector<D>>,
+    u_star: Vec<Vector<D>>,
+    correction: Vec<Correction<D>>,
+    t_pre: f64,
+    t_assembly: f64,
+}
+
+impl Projection {
+    /// Density, free surface, predictor, ∇·u* and the PPE of one step of length `dt`.
+    fn prepare<const D: usize>(
+        &self,
+        core: &mut FluidCore<D>,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        loads: &Loads<D>,
+        dt: f64,
+    ) -> Prepared<D> {
+        let t_start = Instant::now();
+        core.summation_density(parts, pairs);
+        let volume = core.rest_volumes(parts);
+        let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
+        let u_star = core.predictor(parts, pairs, loads, dt);
+        let correction = core.correction(parts, pairs, &volume);
+        // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
+        // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
+        // pair makes the projection non-normal and lets wall modes grow.
+        let div_operator = match self.gradient {
+            GradientKind::Symmetric => None,
+            GradientKind::Corrected => Some(correction.as_slice()),
+        };
+        let div_u = divergence(
+            parts,
+            pairs,
+            &volume,
+            &u_star,
+            div_operator,
+            core.gradient_factor,
+        );
+        let t_pre = t_start.elapsed().as_secs_f64();
+
+        let t0 = Instant::now();
+        let sys = ppe::assemble(&ppe::PpeInput {
+            parts,
+            pairs,
+            volume: &volume,
+            surface: &surface,
+            normal: &normal,
+            div_u: &div_u,
+            rho0: &parts.fluid.rho0,
+            gravity: core.gravity,
+            alpha: self.alpha,
+            dt,
+            laplacian_factor: core.laplacian_factor,
+            lattice_sum: core.lattice_sum,
+        });
+        let t_assembly = t0.elapsed().as_secs_f64();
+        Prepared {
+            sys,
+            volume,
+            surface,
+            near_surface,
+            normal,
+            u_star,
+            correction,
+            t_pre,
+            t_assembly,
+        }
     }
 }

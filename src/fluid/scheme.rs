@@ -37,6 +37,20 @@ pub trait PressureScheme<const D: usize>: Send {
         true
     }
 
+    /// The pressure system the scheme would solve in a step of length `dt` from this state
+    /// (benchmarks, matrix export); `None` for a scheme without one. Leaves the particles'
+    /// derived fields (density) as a step would, their positions and velocities untouched.
+    fn pressure_system(
+        &self,
+        _core: &mut FluidCore<D>,
+        _parts: &mut Particles<D>,
+        _pairs: &Pairs<D>,
+        _loads: &Loads<D>,
+        _dt: f64,
+    ) -> Option<super::ppe::PpeSystem> {
+        None
+    }
+
     /// One step of length `dt` on the pairs of the current positions.
     fn step(
         &mut self,

@@ -262,6 +262,33 @@ impl<const D: usize> Simulation<D> {
         self.advance(dt)
     }
 
+    /// The step's loads before any module runs: zero, plus the scene's body forces.
+    fn body_loads(&mut self) {
+        self.loads.reset(self.particles.len());
+        for force in &self.body_forces {
+            force.apply(&self.particles, &mut self.loads);
+        }
+    }
+
+    /// The pressure system the fluid's scheme would solve in a step of length `dt` from the
+    /// current state (benchmarks, `isph bench ppe --export`); `None` without a fluid or for a
+    /// scheme without one. The state is not advanced (the loads are the body forces only: a DEM
+    /// drag reaction is not computed).
+    pub fn pressure_system(&mut self, dt: f64) -> Option<crate::fluid::ppe::PpeSystem> {
+        self.neighbours = NeighbourList::build(&self.particles.x, self.list_radius(), &self.domain);
+        self.body_loads();
+        let mut parts = self.particles.clone();
+        let pairs = Pairs {
+            x: &self.particles.x,
+            nl: &self.neighbours,
+            kernel: &self.kernel,
+            domain: &self.domain,
+        };
+        self.fluid
+            .as_mut()?
+            .pressure_system(&mut parts, &pairs, &self.loads, dt)
+    }
+
     /// One time step: neighbour search once, then every enabled module in order.
     pub fn advance(&mut self, dt: f64) -> Result<StepRecord, SimError> {
         let t0 = Instant::now();
@@ -276,6 +303,7 @@ impl<const D: usize> Simulation<D> {
             wall_neighbours_s: t_nb,
             ..StepRecord::default()
         };
+        self.body_loads();
         // The pairs hold the start-of-step positions, which the fluid step itself moves; the
         // thermal step uses them too (heat flows over the step's neighbour geometry).
         let x0 = self.particles.x.clone();
@@ -285,10 +313,6 @@ impl<const D: usize> Simulation<D> {
             kernel: &self.kernel,
             domain: &self.domain,
         };
-        self.loads.reset(self.particles.len());
-        for force in &self.body_forces {
-            force.apply(&self.particles, &mut self.loads);
-        }
         if let Some(dem) = &mut self.dem {
             let report = match &self.fluid {
                 // Two-way coupling: the grains' drag reaction is a load on the fluid.
