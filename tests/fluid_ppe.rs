@@ -297,6 +297,37 @@ fn same_scene_and_threads_give_bit_identical_results() {
 }
 
 #[test]
+fn amg_preconditioned_cg_gives_the_direct_solution() {
+    // The AMG V-cycle only preconditions CG: a dam break run with pcg-amg at a tight tolerance must
+    // give the Cholesky run's pressures and positions to the solver's accuracy. Bound: relative
+    // residual 1e-10 times the PPE's condition number (~1e4 at this size) → 1e-6 of the largest
+    // pressure; positions move by Δt² ∇p/ρ per step, far below 1e-9 m after 40 steps.
+    let run = |solver: &str| {
+        let mut sim = Simulation::<2>::new(scene(
+            "cases/dam_break_2d.toml",
+            &[solver, "fluid.tolerance=1e-10", "time.max_steps=40"],
+        ))
+        .unwrap();
+        sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
+        (sim.particles.x.clone(), sim.particles.p.clone())
+    };
+    let (x_direct, p_direct) = run("fluid.solver=cholesky");
+    let (x_amg, p_amg) = run("fluid.solver=pcg-amg");
+    let p_max = p_direct.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    let dp = p_direct
+        .iter()
+        .zip(&p_amg)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let dx = x_direct
+        .iter()
+        .zip(&x_amg)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).norm()));
+    println!("pcg-amg vs cholesky after 40 steps: |Δp| {dp:.2e} of {p_max:.1} Pa, |Δx| {dx:.2e} m");
+    assert!(dp < 1e-6 * p_max, "pressure differs by {dp} of {p_max}");
+    assert!(dx < 1e-9, "positions differ by {dx} m");
+}
+
+#[test]
 fn poiseuille_start_up_follows_the_series_solution() {
     // Morris, Fox & Zhu (1997) §5.1: the velocity profile of a channel flow started from rest
     // against their series solution (validation/morris1997_poiseuille_analytic.csv). Bound: 2 % of
