@@ -34,6 +34,17 @@ impl SolverKind {
         SolverKind::PcgAmg,
     ];
 
+    /// The name a scene and the command line use (`cholesky`, `pcg-amg`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Cholesky => "cholesky",
+            SolverKind::CholeskyParallel => "cholesky-parallel",
+            SolverKind::PcgJacobi => "pcg-jacobi",
+            SolverKind::PcgIc0 => "pcg-ic0",
+            SolverKind::PcgAmg => "pcg-amg",
+        }
+    }
+
     /// The solver object, with `tolerance` and `max_iterations` for the iterative ones.
     pub fn build(self, tolerance: f64, max_iterations: usize) -> Box<dyn LinearSolver> {
         let pcg = |p| {

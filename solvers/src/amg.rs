@@ -18,13 +18,14 @@
 //!    §4); P then has the sparse pattern of the strong graph, not the wide one of A;
 //! 5. Galerkin coarse operator A_c = Pᵀ A P.
 //!
-//! The coarsest system is factorised once by dense Cholesky. The cycle smooths with damped Jacobi
+//! The coarsest system is factorised once by the sparse [`Cholesky`] (also when a level cannot
+//! be coarsened further, whatever its size). The cycle smooths with damped Jacobi
 //! (ω = 4/(3 ρ_G), ρ_G Gershgorin's bound on ρ(D⁻¹A)), the same sweeps before and after the coarse correction, so the
 //! preconditioner is symmetric positive definite as CG needs. Every step is deterministic
 //! (row-parallel products, chunked reductions), so results do not depend on the thread count.
 
-use crate::SolveError;
 use crate::vecops::{dot, spmv, zip_apply};
+use crate::{Cholesky, LinearSolver, SolveError};
 use rayon::prelude::*;
 use sprs::CsMat;
 
@@ -56,11 +57,9 @@ struct Level {
 /// A smoothed-aggregation hierarchy of a symmetric positive-definite CSR matrix.
 pub struct Amg {
     levels: Vec<Level>,
-    /// Dense Cholesky factor L (row-major, lower) of the coarsest operator, and its size.
-    coarse_l: Vec<f64>,
-    coarse_n: usize,
-    /// Right-hand side of the coarsest solve.
-    coarse_b: Vec<f64>,
+    /// The coarsest operator and its factorisation (kept by the solver between V-cycles).
+    coarse_a: CsMat<f64>,
+    coarse: Cholesky,
     /// Strength threshold θ used.
     pub strength: f64,
     /// Jacobi sweeps before and after each coarse correction.
@@ -85,29 +84,13 @@ impl Amg {
             // above 4/(3ρ), so Jacobi cannot amplify the highest modes.
             let omega = 4.0 / (3.0 * gershgorin(&current, &inv_diag));
             if n <= COARSEST || levels.len() + 1 >= MAX_LEVELS {
-                let coarse_l = dense_cholesky(&current)?;
-                return Ok(Amg {
-                    levels,
-                    coarse_l,
-                    coarse_n: n,
-                    coarse_b: vec![0.0; n],
-                    strength,
-                    sweeps,
-                });
+                return Amg::finish(levels, current, strength, sweeps);
             }
             let strong = strong_graph(&current, strength);
             let (aggregate, count) = aggregates(&current, &strong);
             if count == 0 || count >= n {
                 // Nothing left to coarsen (no strong connections): solve this level directly.
-                let coarse_l = dense_cholesky(&current)?;
-                return Ok(Amg {
-                    levels,
-                    coarse_l,
-                    coarse_n: n,
-                    coarse_b: vec![0.0; n],
-                    strength,
-                    sweeps,
-                });
+                return Amg::finish(levels, current, strength, sweeps);
             }
             let smoothing = filtered(&current, &strong);
             let smoothing_inv_diag = inverse_diagonal(&smoothing)?;
@@ -120,7 +103,7 @@ impl Amg {
                 count,
             );
             let pt: CsMat<f64> = p.transpose_view().to_csr();
-            let coarse = &(&pt * &current) * &p;
+            let coarse = product(&pt, &product(&current, &p));
             levels.push(Level {
                 r: vec![0.0; n],
                 e: vec![0.0; n],
@@ -134,31 +117,50 @@ impl Amg {
         }
     }
 
+    /// The hierarchy with `coarsest` factorised at its bottom.
+    fn finish(
+        levels: Vec<Level>,
+        coarsest: CsMat<f64>,
+        strength: f64,
+        sweeps: usize,
+    ) -> Result<Amg, SolveError> {
+        let mut coarse = Cholesky::new();
+        let mut x = vec![0.0; coarsest.rows()];
+        coarse.solve(&coarsest, &vec![0.0; coarsest.rows()], &mut x)?;
+        Ok(Amg {
+            levels,
+            coarse_a: coarsest,
+            coarse,
+            strength,
+            sweeps,
+        })
+    }
+
     /// Unknowns on each level, finest first (the coarsest included).
     pub fn level_sizes(&self) -> Vec<usize> {
         let mut s: Vec<usize> = self.levels.iter().map(|l| l.a.rows()).collect();
-        s.push(self.coarse_n);
+        s.push(self.coarse_a.rows());
         s
     }
 
     /// Stored nonzeros over all levels divided by those of the finest (operator complexity).
     pub fn operator_complexity(&self) -> f64 {
         let fine = self.levels.first().map_or(1, |l| l.a.nnz()).max(1);
-        let coarse = self.coarse_n * self.coarse_n;
-        let total: usize = self.levels.iter().map(|l| l.a.nnz()).sum::<usize>() + coarse;
+        let total: usize =
+            self.levels.iter().map(|l| l.a.nnz()).sum::<usize>() + self.coarse_a.nnz();
         total as f64 / fine as f64
     }
 
     /// z = M⁻¹ r: one V-cycle from z = 0.
-    pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
-        self.cycle(0, r, z);
+    pub fn apply(&mut self, r: &[f64], z: &mut [f64]) -> Result<(), SolveError> {
+        self.cycle(0, r, z)
     }
 
-    fn cycle(&mut self, k: usize, b: &[f64], x: &mut [f64]) {
+    fn cycle(&mut self, k: usize, b: &[f64], x: &mut [f64]) -> Result<(), SolveError> {
         if k == self.levels.len() {
-            self.coarse_b.copy_from_slice(b);
-            cholesky_solve(&self.coarse_l, self.coarse_n, &self.coarse_b, x);
-            return;
+            // The factor of `finish` is reused: the matrix is the same every time.
+            self.coarse.solve(&self.coarse_a, b, x)?;
+            return Ok(());
         }
         let sweeps = self.sweeps;
         let nc = self.levels[k].p.cols();
@@ -179,13 +181,14 @@ impl Amg {
         let mut rc = vec![0.0; nc];
         spmv(&self.levels[k].pt, &self.levels[k].r, &mut rc);
         let mut ec = vec![0.0; nc];
-        self.cycle(k + 1, &rc, &mut ec);
+        self.cycle(k + 1, &rc, &mut ec)?;
         let level = &mut self.levels[k];
         spmv(&level.p, &ec, &mut level.e);
         zip_apply(x, &level.e, |xi, ei| xi + ei);
         for _ in 0..sweeps {
             jacobi(level, b, x);
         }
+        Ok(())
     }
 }
 
@@ -208,10 +211,11 @@ fn jacobi(level: &mut Level, b: &[f64], x: &mut [f64]) {
 
 /// 1/a_ii, an error if a diagonal entry is not positive.
 fn inverse_diagonal(a: &CsMat<f64>) -> Result<Vec<f64>, SolveError> {
-    a.outer_iterator()
-        .enumerate()
-        .map(|(i, row)| {
-            let d = row.get(i).copied().unwrap_or(0.0);
+    (0..a.rows())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let d = row_of(a, i).get(i).copied().unwrap_or(0.0);
             if d > 0.0 {
                 Ok(1.0 / d)
             } else {
@@ -223,12 +227,85 @@ fn inverse_diagonal(a: &CsMat<f64>) -> Result<Vec<f64>, SolveError> {
         .collect()
 }
 
+/// Row `i` of the CSR matrix `a` (i < rows).
+fn row_of(a: &CsMat<f64>, i: usize) -> sprs::CsVecView<'_, f64> {
+    a.outer_view(i).expect("row index within the matrix")
+}
+
+/// The CSR matrix with `cols` columns whose rows (sorted by column) are `rows`.
+fn csr_from_rows(cols: usize, rows: Vec<Vec<(usize, f64)>>) -> CsMat<f64> {
+    let n = rows.len();
+    let mut indptr = Vec::with_capacity(n + 1);
+    indptr.push(0);
+    for r in &rows {
+        indptr.push(indptr.last().copied().unwrap_or(0) + r.len());
+    }
+    let mut indices = Vec::with_capacity(indptr[n]);
+    let mut data = Vec::with_capacity(indptr[n]);
+    for r in rows {
+        for (j, v) in r {
+            indices.push(j);
+            data.push(v);
+        }
+    }
+    CsMat::new((n, cols), indptr, indices, data)
+}
+
+/// The CSR matrix of `rows` × `cols` whose rows (sorted by column) `row` computes, in parallel.
+fn csr_by_rows(
+    rows: usize,
+    cols: usize,
+    row: impl Fn(usize) -> Vec<(usize, f64)> + Sync + Send,
+) -> CsMat<f64> {
+    let built: Vec<Vec<(usize, f64)>> = (0..rows)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(row)
+        .collect();
+    csr_from_rows(cols, built)
+}
+
+/// C = A B for CSR `a` and `b`, rows in parallel, each row accumulated in a dense scratch row of
+/// the thread (Gustavson 1978); entries in column order, each summed in the order of A's row, so
+/// the product does not depend on the thread count.
+fn product(a: &CsMat<f64>, b: &CsMat<f64>) -> CsMat<f64> {
+    let cols = b.cols();
+    let built: Vec<Vec<(usize, f64)>> = (0..a.rows())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || (vec![0.0; cols], vec![false; cols], Vec::new()),
+            |(acc, seen, touched), i| {
+                for (k, &a_ik) in row_of(a, i).iter() {
+                    for (j, &b_kj) in row_of(b, k).iter() {
+                        if !seen[j] {
+                            seen[j] = true;
+                            touched.push(j);
+                        }
+                        acc[j] += a_ik * b_kj;
+                    }
+                }
+                touched.sort_unstable();
+                let out: Vec<(usize, f64)> = touched.iter().map(|&j| (j, acc[j])).collect();
+                for &j in touched.iter() {
+                    acc[j] = 0.0;
+                    seen[j] = false;
+                }
+                touched.clear();
+                out
+            },
+        )
+        .collect();
+    csr_from_rows(cols, built)
+}
+
 /// Gershgorin's bound max_i Σ_j |a_ij| / a_ii on ρ(D⁻¹A).
 fn gershgorin(a: &CsMat<f64>, inv_diag: &[f64]) -> f64 {
-    a.outer_iterator()
-        .enumerate()
-        .map(|(i, row)| row.data().iter().map(|v| v.abs()).sum::<f64>() * inv_diag[i])
-        .fold(f64::MIN_POSITIVE, f64::max)
+    (0..a.rows())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| row_of(a, i).data().iter().map(|v| v.abs()).sum::<f64>() * inv_diag[i])
+        .reduce(|| f64::MIN_POSITIVE, f64::max)
 }
 
 /// ρ(D⁻¹A) by power iteration from a fixed start vector, no more than the Gershgorin bound.
@@ -258,19 +335,23 @@ fn spectral_radius(a: &CsMat<f64>, inv_diag: &[f64]) -> f64 {
 
 /// The strong neighbours of each row (module doc, step 1).
 fn strong_graph(a: &CsMat<f64>, theta: f64) -> Vec<Vec<usize>> {
-    let largest: Vec<f64> = a
-        .outer_iterator()
-        .enumerate()
-        .map(|(i, row)| {
+    let n = a.rows();
+    let largest: Vec<f64> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let row = row_of(a, i);
             row.iter()
                 .filter(|&(j, _)| j != i)
                 .map(|(_, v)| v.abs())
                 .fold(0.0, f64::max)
         })
         .collect();
-    a.outer_iterator()
-        .enumerate()
-        .map(|(i, row)| {
+    (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let row = row_of(a, i);
             row.iter()
                 .filter(|&(j, &v)| {
                     j != i && v != 0.0 && v.abs() >= theta * (largest[i] * largest[j]).sqrt()
@@ -284,16 +365,11 @@ fn strong_graph(a: &CsMat<f64>, theta: f64) -> Vec<Vec<usize>> {
 /// The filtered matrix A_F of the module doc (step 4): strong entries of `a`, weak ones lumped
 /// onto the diagonal.
 fn filtered(a: &CsMat<f64>, strong: &[Vec<usize>]) -> CsMat<f64> {
-    let n = a.rows();
-    let mut indptr = Vec::with_capacity(n + 1);
-    let mut indices = Vec::new();
-    let mut data = Vec::new();
-    indptr.push(0);
-    for (i, row) in a.outer_iterator().enumerate() {
+    csr_by_rows(a.rows(), a.cols(), |i| {
         let (mut diag, mut own) = (0.0, 0.0);
         let mut entries: Vec<(usize, f64)> = Vec::with_capacity(strong[i].len() + 1);
         let mut is_strong = strong[i].iter().peekable();
-        for (j, &v) in row.iter() {
+        for (j, &v) in row_of(a, i).iter() {
             while is_strong.peek().is_some_and(|&&s| s < j) {
                 is_strong.next();
             }
@@ -309,13 +385,8 @@ fn filtered(a: &CsMat<f64>, strong: &[Vec<usize>]) -> CsMat<f64> {
         // Lumping positive weak entries could leave no positive diagonal: keep A's then.
         entries.push((i, if diag > 0.0 { diag } else { own }));
         entries.sort_unstable_by_key(|e| e.0);
-        for (j, v) in entries {
-            indices.push(j);
-            data.push(v);
-        }
-        indptr.push(indices.len());
-    }
-    CsMat::new((n, n), indptr, indices, data)
+        entries
+    })
 }
 
 /// The aggregate of each node (usize::MAX for nodes with no strong neighbour) and the count.
@@ -343,7 +414,7 @@ fn aggregates(a: &CsMat<f64>, strong: &[Vec<usize>]) -> (Vec<usize>, usize) {
         if aggregate[i] != FREE || strong[i].is_empty() {
             continue;
         }
-        let row = a.outer_view(i).expect("row of a square matrix");
+        let row = row_of(a, i);
         let best = strong[i]
             .iter()
             .filter(|&&j| first_pass[j] != FREE)
@@ -387,95 +458,25 @@ fn smoothed_prolongator(
     }
     let t_value: Vec<f64> = size.iter().map(|&s| 1.0 / (s as f64).sqrt()).collect();
     // Row i of P: T_i − ω/a_ii Σ_j a_ij T_j, T_j nonzero only in column aggregate[j].
-    let rows: Vec<Vec<(usize, f64)>> = (0..n)
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|i| {
-            let mut entries: Vec<(usize, f64)> = Vec::new();
-            if aggregate[i] != usize::MAX {
-                entries.push((aggregate[i], t_value[aggregate[i]]));
+    csr_by_rows(n, count, |i| {
+        let mut entries: Vec<(usize, f64)> = Vec::new();
+        if aggregate[i] != usize::MAX {
+            entries.push((aggregate[i], t_value[aggregate[i]]));
+        }
+        for (j, &v) in row_of(a, i).iter() {
+            let g = aggregate[j];
+            if g != usize::MAX {
+                entries.push((g, -omega * inv_diag[i] * v * t_value[g]));
             }
-            let row = a.outer_view(i).expect("row of a square matrix");
-            for (j, &v) in row.iter() {
-                let g = aggregate[j];
-                if g != usize::MAX {
-                    entries.push((g, -omega * inv_diag[i] * v * t_value[g]));
-                }
+        }
+        entries.sort_unstable_by_key(|e| e.0);
+        let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
+        for (j, v) in entries {
+            match merged.last_mut() {
+                Some(last) if last.0 == j => last.1 += v,
+                _ => merged.push((j, v)),
             }
-            entries.sort_unstable_by_key(|e| e.0);
-            let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
-            for (j, v) in entries {
-                match merged.last_mut() {
-                    Some(last) if last.0 == j => last.1 += v,
-                    _ => merged.push((j, v)),
-                }
-            }
-            merged
-        })
-        .collect();
-    let mut indptr = Vec::with_capacity(n + 1);
-    let mut indices = Vec::new();
-    let mut data = Vec::new();
-    indptr.push(0);
-    for row in rows {
-        for (j, v) in row {
-            indices.push(j);
-            data.push(v);
         }
-        indptr.push(indices.len());
-    }
-    CsMat::new((n, count), indptr, indices, data)
-}
-
-/// Dense Cholesky factor (row-major lower triangle) of a small SPD CSR matrix.
-fn dense_cholesky(a: &CsMat<f64>) -> Result<Vec<f64>, SolveError> {
-    let n = a.rows();
-    let mut l = vec![0.0; n * n];
-    for (i, row) in a.outer_iterator().enumerate() {
-        for (j, &v) in row.iter() {
-            l[i * n + j] = v;
-        }
-    }
-    for j in 0..n {
-        let mut d = l[j * n + j];
-        for k in 0..j {
-            d -= l[j * n + k] * l[j * n + k];
-        }
-        if !(d > 0.0) {
-            return Err(SolveError::NotPositiveDefinite {
-                detail: format!("AMG coarsest level: pivot {j} is {d}"),
-            });
-        }
-        let d = d.sqrt();
-        l[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = l[i * n + j];
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
-            l[i * n + j] = s / d;
-        }
-        for i in 0..j {
-            l[i * n + j] = 0.0;
-        }
-    }
-    Ok(l)
-}
-
-/// Solves L Lᵀ x = b with the factor of [`dense_cholesky`].
-fn cholesky_solve(l: &[f64], n: usize, b: &[f64], x: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
+        merged
+    })
 }

@@ -27,12 +27,12 @@ pub fn table(
     if what == "ppe" {
         emit!(
             out,
-            "PPE of the first step of a still-water tank, solved from p = 0 to a relative residual of 1e-8 by a fresh solver (no cached analysis), {} threads",
+            "PPE of the first step of a still-water tank, solved from p = 0 to a relative residual of 1e-8 by a fresh solver (no cached analysis), {} threads; last column: time over the first row of the size (cholesky where it fits)",
             rayon::current_num_threads()
         );
         emit!(
             out,
-            "| dim | solver | unknowns | nnz | set-up ms | factor ms | solve ms | total ms | µs / unknown | iterations | residual | vs cholesky |"
+            "| dim | solver | unknowns | nnz | set-up ms | factor ms | solve ms | total ms | µs / unknown | iterations | residual | vs first row |"
         );
         emit!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         let cases: Vec<(usize, usize)> = [(2, 4), (2, 5), (2, 6), (3, 4), (3, 5), (3, 6)]
@@ -56,7 +56,8 @@ pub fn table(
                 if direct && (dim == 3 && n > 100_000 || n > 1_000_000) {
                     emit!(
                         out,
-                        "| {dim} | {solver:?} | {} | {} | skipped: a direct factor of this size does not fit | — | — | — | — | — | — | — |",
+                        "| {dim} | {} | {} | {} | skipped: a direct factor of this size does not fit | — | — | — | — | — | — | — |",
+                        solver.name(),
                         sys.b.len(),
                         sys.a.nnz()
                     );
@@ -84,7 +85,8 @@ pub fn table(
                     }
                     Err(e) => emit!(
                         out,
-                        "| {dim} | {solver:?} | {} | {} | failed: {e} | — | — | — | — | — | — | — |",
+                        "| {dim} | {} | {} | {} | failed: {e} | — | — | — | — | — | — | — |",
+                        solver.name(),
                         sys.b.len(),
                         sys.a.nnz()
                     ),
