@@ -10,8 +10,10 @@ use sprs::CsMat;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverKind {
-    /// faer sparse Cholesky, factorised sequentially (fastest on few cores).
+    /// Chosen by the system at each solve ([`AutoSolver`]): the default when a scene names none.
     #[default]
+    Auto,
+    /// faer sparse Cholesky, factorised sequentially (fastest on few cores).
     Cholesky,
     /// faer sparse Cholesky with faer's parallel factorisation (for many cores).
     CholeskyParallel,
@@ -25,7 +27,7 @@ pub enum SolverKind {
 }
 
 impl SolverKind {
-    /// Every solver, in the order of the benchmark tables.
+    /// Every fixed solver (not `auto`), in the order of the benchmark tables.
     pub const ALL: [SolverKind; 5] = [
         SolverKind::Cholesky,
         SolverKind::CholeskyParallel,
@@ -37,6 +39,7 @@ impl SolverKind {
     /// The name a scene and the command line use (`cholesky`, `pcg-amg`, …).
     pub fn name(self) -> &'static str {
         match self {
+            SolverKind::Auto => "auto",
             SolverKind::Cholesky => "cholesky",
             SolverKind::CholeskyParallel => "cholesky-parallel",
             SolverKind::PcgJacobi => "pcg-jacobi",
@@ -53,12 +56,71 @@ impl SolverKind {
             Box::new(s) as Box<dyn LinearSolver>
         };
         match self {
+            SolverKind::Auto => Box::new(AutoSolver::new(tolerance, max_iterations)),
             SolverKind::Cholesky => Box::new(Cholesky::new()),
             SolverKind::CholeskyParallel => Box::new(Cholesky::parallel()),
             SolverKind::PcgJacobi => pcg(Preconditioner::Jacobi),
             SolverKind::PcgIc0 => pcg(Preconditioner::Ic0),
             SolverKind::PcgAmg => pcg(Preconditioner::Amg),
         }
+    }
+}
+
+/// The solver `auto` picks per system, from the crossovers `isph bench ppe` measured on this
+/// machine (2 cores; still-water tanks, from p = 0 to 1e-8): sequential Cholesky for compact 2-D
+/// systems up to [`AutoSolver::DIRECT_MAX`] unknowns (at 10^4 it ties with AMG-PCG, 34 ms each;
+/// at 10^5 AMG-PCG takes 0.66 of its time), AMG-PCG above, and AMG-PCG for every system with
+/// more than [`AutoSolver::COMPACT_ROW`] non-zeros per row (3-D stencils: a Cholesky factor of
+/// 1.6 × 10^4 unknowns already takes 9× AMG-PCG's time, at 1.2 × 10^5 ninety times).
+pub struct AutoSolver {
+    direct: Cholesky,
+    iterative: Pcg,
+    /// The solver of the last system, for reports.
+    last: &'static str,
+}
+
+impl AutoSolver {
+    /// Most unknowns for which a compact system goes to Cholesky.
+    pub const DIRECT_MAX: usize = 30_000;
+    /// Most non-zeros per row of a compact (2-D) system; the 3-D PPE has about 70.
+    pub const COMPACT_ROW: usize = 40;
+
+    /// AMG-PCG with `tolerance` and `max_iterations` for the systems it takes.
+    pub fn new(tolerance: f64, max_iterations: usize) -> Self {
+        let mut iterative = Pcg::new(Preconditioner::Amg, tolerance);
+        iterative.max_iterations = max_iterations;
+        AutoSolver {
+            direct: Cholesky::new(),
+            iterative,
+            last: "none",
+        }
+    }
+
+    /// True when `a` goes to the direct solver.
+    pub fn direct_for(a: &CsMat<f64>) -> bool {
+        let n = a.rows();
+        n <= Self::DIRECT_MAX && a.nnz() <= Self::COMPACT_ROW * n.max(1)
+    }
+}
+
+impl LinearSolver for AutoSolver {
+    fn solve(
+        &mut self,
+        a: &CsMat<f64>,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<isph_solvers::SolveStats, isph_solvers::SolveError> {
+        if Self::direct_for(a) {
+            self.last = "cholesky";
+            self.direct.solve(a, b, x)
+        } else {
+            self.last = "pcg-amg";
+            self.iterative.solve(a, b, x)
+        }
+    }
+
+    fn name(&self) -> String {
+        format!("auto({}, {:.0e})", self.last, self.iterative.tolerance)
     }
 }
 
@@ -101,6 +163,47 @@ pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The 1-D Laplacian of `n` unknowns with `band` neighbours on each side (row sums zero but
+    /// for the Dirichlet ends), as CSR.
+    fn banded_laplacian(n: usize, band: usize) -> CsMat<f64> {
+        let rows = (0..n).map(|i| {
+            let mut row = vec![(i, 2.0 * band as f64 + 0.5)];
+            for k in 1..=band {
+                if i >= k {
+                    row.push((i - k, -1.0));
+                }
+                if i + k < n {
+                    row.push((i + k, -1.0));
+                }
+            }
+            merge_row(row)
+        });
+        csr_from_rows(rows.collect::<Vec<_>>().into_iter())
+    }
+
+    #[test]
+    fn auto_takes_cholesky_for_small_compact_systems_and_amg_otherwise() {
+        // (unknowns, neighbours each side, expected solver): compact and small, compact and
+        // large, small with 3-D-wide rows (60 non-zeros per row).
+        for (n, band, expected) in [
+            (2_000, 4, "cholesky"),
+            (AutoSolver::DIRECT_MAX + 1, 4, "pcg-amg"),
+            (2_000, 30, "pcg-amg"),
+        ] {
+            let a = banded_laplacian(n, band);
+            let b: Vec<f64> = (0..n).map(|i| ((i % 7) as f64) - 3.0).collect();
+            let mut x = vec![0.0; n];
+            let mut solver = SolverKind::Auto.build(1e-10, 1000);
+            let stats = solver.solve(&a, &b, &mut x).expect("solve");
+            assert!(
+                solver.name().starts_with(&format!("auto({expected}")),
+                "{n} unknowns, band {band}: {}",
+                solver.name()
+            );
+            assert!(stats.residual < 1e-9, "residual {}", stats.residual);
+        }
+    }
 
     #[test]
     fn rows_become_the_matrix_they_describe() {

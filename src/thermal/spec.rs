@@ -30,7 +30,7 @@ fn default_true() -> bool {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ThermalSpec {
-    /// Linear solver of the heat system (`cholesky`, `pcg-jacobi`, `pcg-ic0`, `pcg-amg`).
+    /// Linear solver of the heat system (`auto`, the default, `cholesky`, `pcg-jacobi`, `pcg-ic0`, `pcg-amg`).
     #[serde(default)]
     pub solver: SolverKind,
     /// Relative residual of the PCG solvers.
