@@ -92,6 +92,27 @@ impl LinearSolver for Pcg {
         let mut stats = check_input(a, b, x, self.warm_start)?;
         let n = b.len();
         let t0 = Instant::now();
+        // The residual of the start first: a warm start that already meets the tolerance (still
+        // water, a frozen thermal field) needs no preconditioner set-up at all.
+        let nb = norm(b);
+        if nb == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            return Ok(stats);
+        }
+        let mut r = vec![0.0; n];
+        if self.warm_start {
+            spmv(a, x, &mut r);
+            zip_apply(&mut r, b, |ri, bi| bi - ri);
+        } else {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            r.copy_from_slice(b);
+        }
+        let target = self.tolerance * nb;
+        let mut rnorm = norm(&r);
+        if rnorm <= target {
+            stats.residual = rnorm / nb;
+            return Ok(stats);
+        }
         let mut pre = match self.preconditioner {
             Preconditioner::Jacobi => {
                 let mut inv = vec![0.0; n];
@@ -115,22 +136,6 @@ impl LinearSolver for Pcg {
         };
         stats.setup_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let nb = norm(b);
-        if nb == 0.0 {
-            x.iter_mut().for_each(|v| *v = 0.0);
-            stats.solve_s = t1.elapsed().as_secs_f64();
-            return Ok(stats);
-        }
-        let mut r = vec![0.0; n];
-        if self.warm_start {
-            spmv(a, x, &mut r);
-            zip_apply(&mut r, b, |ri, bi| bi - ri);
-        } else {
-            x.iter_mut().for_each(|v| *v = 0.0);
-            r.copy_from_slice(b);
-        }
-        let target = self.tolerance * nb;
-        let mut rnorm = norm(&r);
         let mut z = vec![0.0; n];
         let mut p = vec![0.0; n];
         let mut ap = vec![0.0; n];
