@@ -2,6 +2,7 @@
 //! pressure Poisson equation, the implicit thermal step); the solvers themselves are in the
 //! `isph-solvers` crate; and the assembly step both share, rows of (column, value) → CSR.
 
+pub use isph_solvers::merge_row;
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
@@ -122,20 +123,6 @@ impl LinearSolver for AutoSolver {
     fn name(&self) -> String {
         format!("auto({}, {:.0e})", self.last, self.iterative.tolerance)
     }
-}
-
-/// Sorts a row's entries by column and adds up entries of the same column (a pair and a mirror
-/// ghost of the same particle).
-pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
-    entries.sort_unstable_by_key(|e| e.0);
-    let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
-    for (j, v) in entries {
-        match merged.last_mut() {
-            Some(last) if last.0 == j => last.1 += v,
-            _ => merged.push((j, v)),
-        }
-    }
-    merged
 }
 
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an

@@ -469,14 +469,6 @@ fn smoothed_prolongator(
                 entries.push((g, -omega * inv_diag[i] * v * t_value[g]));
             }
         }
-        entries.sort_unstable_by_key(|e| e.0);
-        let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
-        for (j, v) in entries {
-            match merged.last_mut() {
-                Some(last) if last.0 == j => last.1 += v,
-                _ => merged.push((j, v)),
-            }
-        }
-        merged
+        crate::merge_row(entries)
     })
 }

@@ -157,13 +157,7 @@ pub fn table(
             .collect();
         for (dim, n) in cases {
             let mut baseline = None;
-            for solver in [
-                "cholesky",
-                "cholesky-parallel",
-                "pcg-jacobi",
-                "pcg-ic0",
-                "pcg-amg",
-            ] {
+            for solver in SolverKind::ALL.map(SolverKind::name) {
                 let row = if dim == 2 {
                     crate::bench::thermal_step::<2>(n, solver)
                 } else {
@@ -210,13 +204,7 @@ pub fn table(
             "| solver | steps | wall s | neighbours s | assembly s | solve s (symbolic, factor) | rest s |"
         );
         emit!(out, "|---|---|---|---|---|---|---|");
-        for solver in [
-            "cholesky",
-            "cholesky-parallel",
-            "pcg-jacobi",
-            "pcg-ic0",
-            "pcg-amg",
-        ] {
+        for solver in SolverKind::ALL.map(SolverKind::name) {
             let scene = Scene::load(&path, &[format!("fluid.solver={solver}")])?;
             let mut sim = crate::sim::Simulation::<2>::new(scene)?;
             let t0 = Instant::now();

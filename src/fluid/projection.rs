@@ -108,17 +108,8 @@ impl<const D: usize> PressureScheme<D> for Projection {
         dt: f64,
     ) -> Result<FluidReport, FluidError> {
         let n = parts.len();
-        let Prepared {
-            sys,
-            volume,
-            surface,
-            near_surface,
-            normal,
-            u_star,
-            correction,
-            t_pre,
-            t_assembly,
-        } = self.prepare(core, parts, pairs, loads, dt);
+        let prep = self.prepare(core, parts, pairs, loads, dt);
+        let sys = &prep.sys;
         let t1 = Instant::now();
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
         let stats = self
@@ -137,9 +128,13 @@ impl<const D: usize> PressureScheme<D> for Projection {
         }
         // Corrector: u = u* − Δt ∇p/ρ0.
         let accel = match self.gradient {
-            GradientKind::Corrected => {
-                core.corrected_pressure_acceleration(parts, pairs, &volume, &correction, &parts.p)
-            }
+            GradientKind::Corrected => core.corrected_pressure_acceleration(
+                parts,
+                pairs,
+                &prep.volume,
+                &prep.correction,
+                &parts.p,
+            ),
             GradientKind::Symmetric => {
                 // Walls enter with max(p_w, 0) (Adami et al. 2012): the hydrostatic extension is
                 // negative above the waterline. Free-surface particles use the corrected form: with
@@ -151,13 +146,13 @@ impl<const D: usize> PressureScheme<D> for Projection {
                 let corrected = core.corrected_pressure_acceleration(
                     parts,
                     pairs,
-                    &volume,
-                    &correction,
+                    &prep.volume,
+                    &prep.correction,
                     &parts.p,
                 );
                 (0..n)
                     .map(|a| {
-                        if surface[a] {
+                        if prep.surface[a] {
                             corrected[a]
                         } else {
                             symmetric[a]
@@ -166,24 +161,24 @@ impl<const D: usize> PressureScheme<D> for Projection {
                     .collect()
             }
         };
-        let velocity = kick(parts, &u_star, &accel, dt);
+        let velocity = kick(parts, &prep.u_star, &accel, dt);
         let mut report = core.finish(
             parts,
             pairs,
             dt,
             StepEnd {
                 scheme: PressureScheme::<D>::label(self),
-                volume: &volume,
+                volume: &prep.volume,
                 velocity,
-                surface,
-                near_surface,
-                normal,
-                correction: &correction,
+                surface: prep.surface,
+                near_surface: prep.near_surface,
+                normal: prep.normal,
+                correction: &prep.correction,
                 positions: PositionUpdate::Trapezoid,
                 iterations: stats.iterations,
             },
         )?;
-        let t_rest = t_pre + t2.elapsed().as_secs_f64();
+        let t_rest = prep.t_pre + t2.elapsed().as_secs_f64();
         report.details = Some(SchemeDetails::Projection(ProjectionReport {
             unknowns: stats.unknowns,
             nnz: stats.nnz,
@@ -191,7 +186,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
             pinned: sys.pinned,
             residual: stats.residual,
             reused_symbolic: stats.reused_symbolic,
-            wall_assembly_s: t_assembly,
+            wall_assembly_s: prep.t_assembly,
             wall_solve_s: t_solve,
             wall_solve_setup_s: stats.setup_s,
             wall_solve_factor_s: stats.factor_s,
