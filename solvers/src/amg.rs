@@ -70,6 +70,13 @@ impl Amg {
     /// Builds the hierarchy of `a` with strength threshold `strength` and `sweeps` (≥ 1) Jacobi
     /// sweeps.
     pub fn new(a: &CsMat<f64>, strength: f64, sweeps: usize) -> Result<Amg, SolveError> {
+        if !a.is_csr() || a.rows() != a.cols() {
+            return Err(SolveError::Shape(format!(
+                "AMG needs a square CSR matrix (got {} × {})",
+                a.rows(),
+                a.cols()
+            )));
+        }
         if sweeps == 0 || !(0.0..1.0).contains(&strength) {
             return Err(SolveError::Shape(format!(
                 "AMG needs at least one smoothing sweep and a strength threshold in [0, 1) (got {sweeps}, {strength})"
@@ -153,6 +160,17 @@ impl Amg {
 
     /// z = M⁻¹ r: one V-cycle from z = 0.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) -> Result<(), SolveError> {
+        let n = self
+            .levels
+            .first()
+            .map_or(self.coarse_a.rows(), |l| l.a.rows());
+        if r.len() != n || z.len() != n {
+            return Err(SolveError::Shape(format!(
+                "AMG of {n} unknowns applied to vectors of {} and {}",
+                r.len(),
+                z.len()
+            )));
+        }
         self.cycle(0, r, z)
     }
 
@@ -211,20 +229,18 @@ fn jacobi(level: &mut Level, b: &[f64], x: &mut [f64]) {
 
 /// 1/a_ii, an error if a diagonal entry is not positive.
 fn inverse_diagonal(a: &CsMat<f64>) -> Result<Vec<f64>, SolveError> {
-    (0..a.rows())
+    let diag: Vec<f64> = (0..a.rows())
         .into_par_iter()
         .with_min_len(1024)
-        .map(|i| {
-            let d = row_of(a, i).get(i).copied().unwrap_or(0.0);
-            if d > 0.0 {
-                Ok(1.0 / d)
-            } else {
-                Err(SolveError::NotPositiveDefinite {
-                    detail: format!("AMG: diagonal entry {i} is {d} (must be > 0)"),
-                })
-            }
-        })
-        .collect()
+        .map(|i| row_of(a, i).get(i).copied().unwrap_or(0.0))
+        .collect();
+    // The first offending entry, whatever the thread count.
+    if let Some((i, d)) = diag.iter().enumerate().find(|(_, d)| !(**d > 0.0)) {
+        return Err(SolveError::NotPositiveDefinite {
+            detail: format!("AMG: diagonal entry {i} is {d} (must be > 0)"),
+        });
+    }
+    Ok(diag.iter().map(|d| 1.0 / d).collect())
 }
 
 /// Row `i` of the CSR matrix `a` (i < rows).
@@ -312,7 +328,7 @@ fn gershgorin(a: &CsMat<f64>, inv_diag: &[f64]) -> f64 {
 fn spectral_radius(a: &CsMat<f64>, inv_diag: &[f64]) -> f64 {
     let n = a.rows();
     let gershgorin = gershgorin(a, inv_diag);
-    // A deterministic start with components of both signs.
+    // A fixed start vector with varied (positive) components.
     let mut v: Vec<f64> = (0..n)
         .map(|i| 1.0 + ((i * 7919) % 13) as f64 / 13.0)
         .collect();
@@ -382,7 +398,8 @@ fn filtered(a: &CsMat<f64>, strong: &[Vec<usize>]) -> CsMat<f64> {
                 diag += v;
             }
         }
-        // Lumping positive weak entries could leave no positive diagonal: keep A's then.
+        // Lumping negative weak entries can leave no positive diagonal (a row with positive
+        // off-diagonals): keep A's then.
         entries.push((i, if diag > 0.0 { diag } else { own }));
         entries.sort_unstable_by_key(|e| e.0);
         entries

@@ -93,7 +93,8 @@ impl LinearSolver for Pcg {
         let n = b.len();
         let t0 = Instant::now();
         // The residual of the start first: a warm start that already meets the tolerance (still
-        // water, a frozen thermal field) needs no preconditioner set-up at all.
+        // water, a frozen thermal field) needs no preconditioner set-up at all — so the set-up's
+        // checks (positive diagonal, IC(0) and AMG breakdowns) run only when iterations are needed.
         let nb = norm(b);
         if nb == 0.0 {
             x.iter_mut().for_each(|v| *v = 0.0);
