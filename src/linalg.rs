@@ -151,8 +151,8 @@ pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> 
 mod tests {
     use super::*;
 
-    /// The 1-D Laplacian of `n` unknowns with `band` neighbours on each side (row sums zero but
-    /// for the Dirichlet ends), as CSR.
+    /// A banded 1-D Laplacian-like matrix of `n` unknowns with `band` neighbours on each side
+    /// (off-diagonals −1, diagonal 2·band + 0.5: strictly diagonally dominant, hence SPD), as CSR.
     fn banded_laplacian(n: usize, band: usize) -> CsMat<f64> {
         let rows = (0..n).map(|i| {
             let mut row = vec![(i, 2.0 * band as f64 + 0.5)];
@@ -167,6 +167,17 @@ mod tests {
             merge_row(row)
         });
         csr_from_rows(rows.collect::<Vec<_>>().into_iter())
+    }
+
+    #[test]
+    fn solver_names_are_the_scene_keys() {
+        // `name` is written by hand beside serde's kebab-case names: they must agree.
+        for kind in SolverKind::ALL.into_iter().chain([SolverKind::Auto]) {
+            let parsed: SolverKind =
+                serde_json::from_value(serde_json::Value::String(kind.name().into()))
+                    .expect("a scene key");
+            assert_eq!(parsed, kind);
+        }
     }
 
     #[test]

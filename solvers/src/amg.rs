@@ -44,14 +44,17 @@ struct Level {
     a: CsMat<f64>,
     /// 1/a_ii.
     inv_diag: Vec<f64>,
-    /// Jacobi damping 4/(3 ρ(D⁻¹A)).
+    /// Jacobi damping 4/(3 ρ_G), ρ_G Gershgorin's bound on ρ(D⁻¹A).
     omega: f64,
     /// Prolongator to this level from the next coarser one, and its transpose.
     p: CsMat<f64>,
     pt: CsMat<f64>,
-    /// Work vectors: residual and prolongated correction.
+    /// Work vectors: residual and prolongated correction (this level's size), restricted
+    /// residual and coarse correction (the next level's size), kept between V-cycles.
     r: Vec<f64>,
     e: Vec<f64>,
+    rc: Vec<f64>,
+    ec: Vec<f64>,
 }
 
 /// A smoothed-aggregation hierarchy of a symmetric positive-definite CSR matrix.
@@ -114,6 +117,8 @@ impl Amg {
             levels.push(Level {
                 r: vec![0.0; n],
                 e: vec![0.0; n],
+                rc: vec![0.0; count],
+                ec: vec![0.0; count],
                 a: current,
                 inv_diag,
                 omega,
@@ -181,7 +186,6 @@ impl Amg {
             return Ok(());
         }
         let sweeps = self.sweeps;
-        let nc = self.levels[k].p.cols();
         {
             let level = &mut self.levels[k];
             // The first sweep from x = 0 is x = ω D⁻¹ b (no product needed).
@@ -196,12 +200,16 @@ impl Amg {
             spmv(&level.a, x, &mut level.r);
             zip_apply(&mut level.r, b, |ri, bi| bi - ri);
         }
-        let mut rc = vec![0.0; nc];
+        // The coarse vectors leave the level while the next one runs (it borrows `self`).
+        let mut rc = std::mem::take(&mut self.levels[k].rc);
+        let mut ec = std::mem::take(&mut self.levels[k].ec);
         spmv(&self.levels[k].pt, &self.levels[k].r, &mut rc);
-        let mut ec = vec![0.0; nc];
-        self.cycle(k + 1, &rc, &mut ec)?;
+        let coarse = self.cycle(k + 1, &rc, &mut ec);
         let level = &mut self.levels[k];
         spmv(&level.p, &ec, &mut level.e);
+        level.rc = rc;
+        level.ec = ec;
+        coarse?;
         zip_apply(x, &level.e, |xi, ei| xi + ei);
         for _ in 0..sweeps {
             jacobi(level, b, x);

@@ -91,7 +91,6 @@ impl LinearSolver for Pcg {
     ) -> Result<SolveStats, SolveError> {
         let mut stats = check_input(a, b, x, self.warm_start)?;
         let n = b.len();
-        let t0 = Instant::now();
         // The residual of the start first: a warm start that already meets the tolerance (still
         // water, a frozen thermal field) needs no preconditioner set-up at all — so the set-up's
         // checks (positive diagonal, IC(0) and AMG breakdowns) run only when iterations are needed.
@@ -114,6 +113,7 @@ impl LinearSolver for Pcg {
             stats.residual = rnorm / nb;
             return Ok(stats);
         }
+        let t0 = Instant::now();
         let mut pre = match self.preconditioner {
             Preconditioner::Jacobi => {
                 let mut inv = vec![0.0; n];
