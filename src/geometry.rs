@@ -2,8 +2,10 @@
 //! outside the domain and bodies that overlap (or particles on top of each other).
 
 use crate::neighbours::{Domain, NeighbourList};
+use crate::output::mcap::RunFile;
 use crate::particles::{Kind, Particles, Vector};
-use crate::scene::{Flow, Scene, SceneError, Shape};
+use crate::scene::{Face, Flow, Scene, SceneError, Shape};
+use std::path::Path;
 
 /// Particles closer than this fraction of dx count as overlapping.
 const OVERLAP_FRACTION: f64 = 0.5;
@@ -34,7 +36,24 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
             .map(|v| Vector::<D>::from_fn(|k, _| v[k]))
             .unwrap_or_else(Vector::<D>::zeros);
         let before = parts.len();
-        for x in lattice::<D>(&body.shape, scene.dx) {
+        let sites: Vec<(Vector<D>, Option<Vector<D>>)> = match &body.shape {
+            Shape::Frame {
+                file,
+                body: name,
+                time,
+            } => frame_body::<D>(bi, file, name, *time)?
+                .into_iter()
+                .map(|(x, v)| (x, Some(v)))
+                .collect(),
+            shape => lattice::<D>(shape, scene.dx)
+                .into_iter()
+                .map(|x| (x, None))
+                .collect(),
+        };
+        for (x, v_frame) in sites {
+            if body.exclude.iter().any(|e| contains(e, &x, scene.dx)) {
+                continue;
+            }
             if !dom.contains(&x) {
                 return Err(SceneError::invalid(
                     format!("bodies[{bi}].shape"),
@@ -48,7 +67,15 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                     ),
                 ));
             }
-            parts.push(x, v0, mass, rho0, body.kind, mi as u16, bi as u16);
+            parts.push(
+                x,
+                v_frame.unwrap_or(v0),
+                mass,
+                rho0,
+                body.kind,
+                mi as u16,
+                bi as u16,
+            );
             if let (Some(flow), Shape::Box { min, max }) = (&body.flow, &body.shape) {
                 let i = parts.len() - 1;
                 let (v, p) = flow_at::<D>(flow, min, max[0] - min[0], &x, rho0);
@@ -69,6 +96,71 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
     }
     check_overlaps(scene, &parts, &dom)?;
     Ok(parts)
+}
+
+/// Positions and velocities of the particles of body `name` in a frame of the run file `file`: the
+/// last frame at or before `time` (the last frame if `None`). Values are copied bit for bit.
+fn frame_body<const D: usize>(
+    bi: usize,
+    file: &str,
+    name: &str,
+    time: Option<f64>,
+) -> Result<Vec<(Vector<D>, Vector<D>)>, SceneError> {
+    let key = format!("bodies[{bi}].shape");
+    let bad = |what: String| SceneError::invalid(format!("{key}.file"), file, what);
+    let run = RunFile::open(Path::new(file)).map_err(|e| bad(e.to_string()))?;
+    let meta = run.metadata().map_err(|e| bad(e.to_string()))?;
+    let text = meta
+        .get("isph")
+        .and_then(|m| m.get("scene"))
+        .ok_or_else(|| bad("the run file holds no scene (not written by `isph run`)".into()))?;
+    let earlier = Scene::parse(text, file, &[]).map_err(|e| bad(e.to_string()))?;
+    if earlier.dim != D {
+        return Err(bad(format!(
+            "the run is {}-D, this scene {D}-D",
+            earlier.dim
+        )));
+    }
+    let Some(index) = earlier.bodies.iter().position(|b| b.name == name) else {
+        let names: Vec<&str> = earlier.bodies.iter().map(|b| b.name.as_str()).collect();
+        return Err(SceneError::invalid(
+            format!("{key}.body"),
+            name,
+            format!("must name a body of the run's scene, one of {names:?}"),
+        ));
+    };
+    let mut chosen = None;
+    run.for_each_frame(|frame| {
+        // Frame times are stored in whole nanoseconds.
+        if time.is_none_or(|t| frame.t <= t + 1e-9) {
+            chosen = Some(frame);
+        }
+        Ok(())
+    })
+    .map_err(|e| bad(e.to_string()))?;
+    let frame = chosen.ok_or_else(|| {
+        bad(match time {
+            Some(t) => format!("the run has no frame at or before t = {t} s"),
+            None => "the run has no frame".into(),
+        })
+    })?;
+    let field = |f: &str| {
+        frame
+            .field(f)
+            .ok_or_else(|| bad(format!("the frame has no field `{f}`")))
+    };
+    let pos = [field("x")?, field("y")?, field("z")?];
+    let vel = [field("vx")?, field("vy")?, field("vz")?];
+    let body = field("body")?;
+    Ok((0..frame.len())
+        .filter(|&i| body.get(i) as usize == index)
+        .map(|i| {
+            (
+                Vector::<D>::from_fn(|k, _| pos[k].get(i)),
+                Vector::<D>::from_fn(|k, _| vel[k].get(i)),
+            )
+        })
+        .collect())
 }
 
 /// Velocity and pressure of `flow` at `x` over a box starting at `min` with period `length`.
@@ -176,6 +268,53 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
                 }
             });
         }
+        Shape::Cylinder {
+            base,
+            axis,
+            radius,
+            length,
+        } => {
+            let a = unit::<D>(axis);
+            // Half a spacing along a coordinate axis, so that n Δx of length hold n layers.
+            let shift: [f64; D] =
+                std::array::from_fn(|k| if a[k].abs() > 1.0 - 1e-12 { 0.5 } else { 0.0 });
+            let lo: [isize; D] = std::array::from_fn(|k| {
+                let reach = radius * (1.0 - a[k] * a[k]).max(0.0).sqrt();
+                (((length * a[k]).min(0.0) - reach) / dx).floor() as isize - 1
+            });
+            let span: [isize; D] = std::array::from_fn(|k| {
+                let reach = radius * (1.0 - a[k] * a[k]).max(0.0).sqrt();
+                (((length * a[k]).max(0.0) + reach) / dx).ceil() as isize + 2 - lo[k]
+            });
+            for_each_index(&span, &lo, |idx| {
+                let x = shifted_site(base, idx, &shift, dx);
+                if contains(shape, &x, dx) {
+                    out.push(x);
+                }
+            });
+        }
+        Shape::HalfEllipsoid {
+            centre,
+            semi_axes,
+            up,
+            ..
+        } => {
+            let Some(face) = Face::parse(up, D) else {
+                return out;
+            };
+            let shift: [f64; D] = std::array::from_fn(|k| if k == face.axis { 0.5 } else { 0.0 });
+            let lo: [isize; D] =
+                std::array::from_fn(|k| -((semi_axes[k] / dx).ceil() as isize) - 1);
+            let span: [isize; D] = std::array::from_fn(|k| 2 * (-lo[k]) + 1);
+            for_each_index(&span, &lo, |idx| {
+                let x = shifted_site(centre, idx, &shift, dx);
+                if contains(shape, &x, dx) {
+                    out.push(x);
+                }
+            });
+        }
+        // Not a lattice: `build` reads the frame's particles.
+        Shape::Frame { .. } => {}
         Shape::Ball { centre, radius } => {
             let nr = (radius / dx).ceil() as isize + 1;
             let span = [2 * nr; D];
@@ -195,7 +334,84 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
 
 /// Lattice site `origin + (idx + ½) dx`.
 fn site<const D: usize>(origin: &[f64], idx: &[isize; D], dx: f64) -> Vector<D> {
-    Vector::<D>::from_fn(|k, _| origin[k] + (idx[k] as f64 + 0.5) * dx)
+    shifted_site(origin, idx, &[0.5; D], dx)
+}
+
+/// Lattice site `origin + (idx + shift) dx`.
+fn shifted_site<const D: usize>(
+    origin: &[f64],
+    idx: &[isize; D],
+    shift: &[f64; D],
+    dx: f64,
+) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| origin[k] + (idx[k] as f64 + shift[k]) * dx)
+}
+
+/// `v` normalised (a validated shape's axis is not zero).
+fn unit<const D: usize>(v: &[f64]) -> Vector<D> {
+    let a = Vector::<D>::from_fn(|k, _| v[k]);
+    a / a.norm()
+}
+
+/// Relative slack of the inside tests, so that sites on a shape's boundary count as inside
+/// whatever the round-off.
+const BOUNDARY_SLACK: f64 = 1e-9;
+
+/// True if `x` lies in the closed volume of `shape` (boundary included) on a lattice of spacing
+/// `dx` (a container's walls are `layers` spacings thick). A frame has no volume: false.
+pub fn contains<const D: usize>(shape: &Shape, x: &Vector<D>, dx: f64) -> bool {
+    let eps = BOUNDARY_SLACK;
+    let in_box = |min: &[f64], max: &[f64], pad_lo: f64, pad_hi: &dyn Fn(usize) -> f64| {
+        (0..D).all(|k| {
+            let tol = eps * (max[k] - min[k] + pad_lo + pad_hi(k));
+            x[k] >= min[k] - pad_lo - tol && x[k] <= max[k] + pad_hi(k) + tol
+        })
+    };
+    match shape {
+        Shape::Box { min, max } => in_box(min, max, 0.0, &|_| 0.0),
+        Shape::Container {
+            min,
+            max,
+            layers,
+            open_top,
+        } => {
+            let pad = *layers as f64 * dx;
+            let top = |k: usize| if *open_top && k == D - 1 { 0.0 } else { pad };
+            let inner = (0..D).all(|k| x[k] > min[k] && x[k] < max[k]);
+            in_box(min, max, pad, &top) && !inner
+        }
+        Shape::Ball { centre, radius } => {
+            let c = Vector::<D>::from_fn(|k, _| centre[k]);
+            (x - c).norm() <= radius * (1.0 + eps)
+        }
+        Shape::Cylinder {
+            base,
+            axis,
+            radius,
+            length,
+        } => {
+            let a = unit::<D>(axis);
+            let r = x - Vector::<D>::from_fn(|k, _| base[k]);
+            let t = r.dot(&a);
+            let perp = (r - a * t).norm();
+            t >= -eps * length && t <= length * (1.0 + eps) && perp <= radius * (1.0 + eps)
+        }
+        Shape::HalfEllipsoid {
+            centre,
+            semi_axes,
+            up,
+        } => {
+            let Some(face) = Face::parse(up, D) else {
+                return false;
+            };
+            let s: f64 = (0..D)
+                .map(|k| ((x[k] - centre[k]) / semi_axes[k]).powi(2))
+                .sum();
+            let side = face.side as f64 * (x[face.axis] - centre[face.axis]);
+            s <= 1.0 + eps && side >= -eps * semi_axes[face.axis]
+        }
+        Shape::Frame { .. } => false,
+    }
 }
 
 /// Calls `f` for every index `lo + i` with `0 ≤ i < span`, last axis slowest (rows of x first).

@@ -5,7 +5,7 @@
 //! are done by [`crate::geometry::build`].
 
 use crate::kernel::KernelKind;
-pub use crate::setup::{Body, Flow, Material, SceneError, Setup, Shape, positive, vector};
+pub use crate::setup::{Body, Face, Flow, Material, SceneError, Setup, Shape, positive, vector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -138,6 +138,15 @@ impl Scene {
         let mut scene = Scene::parse(&text, &path.display().to_string(), overrides)?;
         if scene.name.is_none() {
             scene.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        // Run files named by a frame shape are relative to the scene file.
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for b in &mut scene.bodies {
+            if let Shape::Frame { file, .. } = &mut b.shape
+                && Path::new(file.as_str()).is_relative()
+            {
+                *file = dir.join(&*file).to_string_lossy().into_owned();
+            }
         }
         scene.validate()?;
         Ok(scene)
@@ -379,43 +388,21 @@ impl Scene {
                     ));
                 }
             }
-            match &b.shape {
-                Shape::Box { min, max } | Shape::Container { min, max, .. } => {
-                    vector(&key("shape.min"), min, self.dim)?;
-                    vector(&key("shape.max"), max, self.dim)?;
-                    for k in 0..self.dim {
-                        if max[k] <= min[k] {
-                            return Err(SceneError::invalid(
-                                key(&format!("shape.max[{k}]")),
-                                max[k],
-                                format!("must exceed shape.min[{k}] = {}", min[k]),
-                            ));
-                        }
-                        if (max[k] - min[k]) / self.dx < 0.5 {
-                            return Err(SceneError::invalid(
-                                key(&format!("shape.max[{k}]")),
-                                max[k],
-                                format!(
-                                    "the box is thinner than half a particle spacing (dx = {}) along axis {k}",
-                                    self.dx
-                                ),
-                            ));
-                        }
-                    }
-                    if let Shape::Container { layers, .. } = &b.shape
-                        && !(1..=10).contains(layers)
-                    {
-                        return Err(SceneError::invalid(
-                            key("shape.layers"),
-                            layers,
-                            "must be in 1..=10",
-                        ));
-                    }
+            self.validate_shape(&key("shape"), &b.shape)?;
+            for (j, e) in b.exclude.iter().enumerate() {
+                let k = key(&format!("exclude[{j}]"));
+                if matches!(e, Shape::Container { .. } | Shape::Frame { .. }) {
+                    return Err(SceneError::invalid(
+                        format!("{k}.type"),
+                        if matches!(e, Shape::Frame { .. }) {
+                            "frame"
+                        } else {
+                            "container"
+                        },
+                        "an excluded shape is a box, ball, cylinder or half_ellipsoid",
+                    ));
                 }
-                Shape::Ball { centre, radius } => {
-                    vector(&key("shape.centre"), centre, self.dim)?;
-                    positive(&key("shape.radius"), *radius)?;
-                }
+                self.validate_shape(&k, e)?;
             }
         }
         self.check_particle_budget()?;
@@ -453,6 +440,112 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// Checks one shape's values; `key` is its key path (`bodies[2].shape`).
+    fn validate_shape(&self, key: &str, shape: &Shape) -> Result<(), SceneError> {
+        let key = |s: &str| format!("{key}.{s}");
+        match shape {
+            Shape::Box { min, max } | Shape::Container { min, max, .. } => {
+                vector(&key("min"), min, self.dim)?;
+                vector(&key("max"), max, self.dim)?;
+                for k in 0..self.dim {
+                    if max[k] <= min[k] {
+                        return Err(SceneError::invalid(
+                            key(&format!("max[{k}]")),
+                            max[k],
+                            format!("must exceed {}", key(&format!("min[{k}] = {}", min[k]))),
+                        ));
+                    }
+                    if (max[k] - min[k]) / self.dx < 0.5 {
+                        return Err(SceneError::invalid(
+                            key(&format!("max[{k}]")),
+                            max[k],
+                            format!(
+                                "the box is thinner than half a particle spacing (dx = {}) along axis {k}",
+                                self.dx
+                            ),
+                        ));
+                    }
+                }
+                if let Shape::Container { layers, .. } = shape
+                    && !(1..=10).contains(layers)
+                {
+                    return Err(SceneError::invalid(
+                        key("layers"),
+                        layers,
+                        "must be in 1..=10",
+                    ));
+                }
+            }
+            Shape::Ball { centre, radius } => {
+                vector(&key("centre"), centre, self.dim)?;
+                positive(&key("radius"), *radius)?;
+            }
+            Shape::Cylinder {
+                base,
+                axis,
+                radius,
+                length,
+            } => {
+                vector(&key("base"), base, self.dim)?;
+                vector(&key("axis"), axis, self.dim)?;
+                if axis.iter().all(|a| *a == 0.0) {
+                    return Err(SceneError::invalid(key("axis"), axis, "must not be zero"));
+                }
+                positive(&key("radius"), *radius)?;
+                positive(&key("length"), *length)?;
+            }
+            Shape::HalfEllipsoid {
+                centre,
+                semi_axes,
+                up,
+            } => {
+                vector(&key("centre"), centre, self.dim)?;
+                vector(&key("semi_axes"), semi_axes, self.dim)?;
+                for (k, l) in semi_axes.iter().enumerate() {
+                    positive(&key(&format!("semi_axes[{k}]")), *l)?;
+                }
+                if Face::parse(up, self.dim).is_none() {
+                    return Err(SceneError::invalid(
+                        key("up"),
+                        up,
+                        format!(
+                            "must be one of x+, x-, y+, y-{}",
+                            if self.dim == 3 { ", z+, z-" } else { "" }
+                        ),
+                    ));
+                }
+            }
+            Shape::Frame { file, body, time } => {
+                if file.is_empty() {
+                    return Err(SceneError::invalid(
+                        key("file"),
+                        file,
+                        "must name a run file",
+                    ));
+                }
+                if body.is_empty() {
+                    return Err(SceneError::invalid(
+                        key("body"),
+                        body,
+                        "must name a body of that run",
+                    ));
+                }
+                if let Some(t) = time
+                    && !(t.is_finite() && *t >= 0.0)
+                {
+                    return Err(SceneError::invalid(
+                        key("time"),
+                        t,
+                        "must be ≥ 0 and finite",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Largest number of particles a scene may create (about 40 GB of state and neighbour lists).
 pub const MAX_PARTICLES: f64 = 2e8;
 
@@ -477,6 +570,26 @@ impl Scene {
                     let hi: Vec<f64> = centre.iter().map(|c| c + radius).collect();
                     cells(&lo, &hi, 1.0)
                 }
+                Shape::Cylinder {
+                    base,
+                    radius,
+                    length,
+                    ..
+                } => {
+                    let reach = radius + length;
+                    let lo: Vec<f64> = base.iter().map(|c| c - reach).collect();
+                    let hi: Vec<f64> = base.iter().map(|c| c + reach).collect();
+                    cells(&lo, &hi, 1.0)
+                }
+                Shape::HalfEllipsoid {
+                    centre, semi_axes, ..
+                } => {
+                    let lo: Vec<f64> = centre.iter().zip(semi_axes).map(|(c, l)| c - l).collect();
+                    let hi: Vec<f64> = centre.iter().zip(semi_axes).map(|(c, l)| c + l).collect();
+                    cells(&lo, &hi, 1.0)
+                }
+                // A frame holds what the earlier run held, which passed this check.
+                Shape::Frame { .. } => 0.0,
             };
         }
         if total.is_nan() || total > MAX_PARTICLES {

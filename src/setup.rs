@@ -124,6 +124,10 @@ pub struct Body {
     /// Initial flow field over the body (replaces `velocity`).
     #[serde(default)]
     pub flow: Option<Flow>,
+    /// Shapes carved out of this body: lattice sites inside any of them are left out (a wire, an
+    /// arc column or a cavity in the powder). Boxes, balls, cylinders and half-ellipsoids.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exclude: Vec<Shape>,
 }
 
 /// Initial flow fields with an analytic solution.
@@ -171,6 +175,69 @@ pub enum Shape {
         /// Radius [m].
         radius: f64,
     },
+    /// Cylinder of `radius` around the axis from `base` along `axis` for `length` (a rectangle in
+    /// 2-D). Its lattice has a site on the axis (a Ø 3Δx wire is 3 × 3 sites) and, along an axis
+    /// that is a coordinate axis, sites at base + (j + ½) Δx, so `length` = n Δx gives n layers.
+    Cylinder {
+        /// Centre of the base face [m].
+        base: Vec<f64>,
+        /// Direction of the axis (normalised when used).
+        axis: Vec<f64>,
+        /// Radius [m].
+        radius: f64,
+        /// Length along the axis [m].
+        length: f64,
+    },
+    /// The half of the ellipsoid Σ ((x − c)_k / l_k)² ≤ 1 on the `up` side of its centre plane
+    /// (Komen et al. 2018, Eq. 7: the arc space). Its lattice has sites on the centre axis and
+    /// layers at c + (j + ½) Δx along `up`.
+    HalfEllipsoid {
+        /// Centre [m] (on the flat face).
+        centre: Vec<f64>,
+        /// Semi-axes l_k along the coordinate axes [m].
+        semi_axes: Vec<f64>,
+        /// The side kept: `x+`, `x-`, `y+`, `y-`, `z+`, `z-`.
+        up: String,
+    },
+    /// The particles of one body in a frame of an earlier run file, positions and velocities bit
+    /// for bit (a settled powder bed to start a welding run from).
+    Frame {
+        /// The run file (`isph run` output); relative paths are relative to the scene file.
+        file: String,
+        /// The body's name in that run's scene.
+        body: String,
+        /// The frame's time [s]: the last frame at or before it (default: the last frame).
+        #[serde(default)]
+        time: Option<f64>,
+    },
+}
+
+/// A face: axis and side (−1 lower, +1 upper).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Face {
+    /// Axis 0, 1, 2.
+    pub axis: usize,
+    /// −1 for the lower face (`x-`), +1 for the upper.
+    pub side: i8,
+}
+
+impl Face {
+    /// Parses `x-` … `z+` for a `dim`-dimensional scene.
+    pub fn parse(s: &str, dim: usize) -> Option<Face> {
+        let mut c = s.chars();
+        let axis = match c.next()? {
+            'x' => 0,
+            'y' => 1,
+            'z' => 2,
+            _ => return None,
+        };
+        let side = match c.next()? {
+            '-' => -1,
+            '+' => 1,
+            _ => return None,
+        };
+        (c.next().is_none() && axis < dim).then_some(Face { axis, side })
+    }
 }
 
 /// Checks that `v` is finite and > 0.

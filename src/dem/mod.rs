@@ -38,7 +38,7 @@ pub use spec::{DemMaterial, DemSpec, check_lines, grain_mass};
 
 use crate::operators::Pairs;
 use crate::particles::{DemColumns, Kind, Particles, Vector};
-use crate::setup::{SceneError, Setup};
+use crate::setup::{SceneError, Setup, Shape};
 use contact::{PairLaw, V3};
 use pairs::{PairOut, PairSlot};
 use rayon::prelude::*;
@@ -206,7 +206,12 @@ impl<const D: usize> Dem<D> {
                         continue;
                     };
                     let r = 0.5 * m.diameter;
-                    if spec.initial_jitter > 0.0 {
+                    // A body read from a run file keeps its frame's positions bit for bit.
+                    let from_frame = matches!(
+                        setup.bodies.get(parts.body[a] as usize).map(|b| &b.shape),
+                        Some(Shape::Frame { .. })
+                    );
+                    if spec.initial_jitter > 0.0 && !from_frame {
                         // Each component within ±jitter (Δx − d)/(2√D): neighbours stay apart.
                         let amp = spec.initial_jitter * (setup.dx - m.diameter).max(0.0)
                             / (2.0 * (D as f64).sqrt());

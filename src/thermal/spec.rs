@@ -3,6 +3,7 @@
 
 use super::enthalpy::{Conductivity, Phase};
 use crate::linalg::SolverKind;
+pub use crate::setup::Face;
 use crate::setup::{Material, SceneError, Setup, Shape, positive};
 use serde::{Deserialize, Serialize};
 
@@ -157,34 +158,6 @@ pub struct ThermalBoundary {
     /// Emissivity of radiation to the ambient, in [0, 1].
     #[serde(default)]
     pub emissivity: f64,
-}
-
-/// A face: axis and side (−1 lower, +1 upper).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Face {
-    /// Axis 0, 1, 2.
-    pub axis: usize,
-    /// −1 for the lower face (`x-`), +1 for the upper.
-    pub side: i8,
-}
-
-impl Face {
-    /// Parses `x-` … `z+` for a `dim`-dimensional scene.
-    pub fn parse(s: &str, dim: usize) -> Option<Face> {
-        let mut c = s.chars();
-        let axis = match c.next()? {
-            'x' => 0,
-            'y' => 1,
-            'z' => 2,
-            _ => return None,
-        };
-        let side = match c.next()? {
-            '-' => -1,
-            '+' => 1,
-            _ => return None,
-        };
-        (c.next().is_none() && axis < dim).then_some(Face { axis, side })
-    }
 }
 
 impl ThermalSpec {
