@@ -428,6 +428,29 @@ impl Scene {
         }
         if let Some(t) = &self.thermal {
             t.validate(&self.setup())?;
+            for (i, m) in t.materials.iter().enumerate() {
+                let key = |s: &str| format!("thermal.materials[{i}].{s}");
+                if m.melts_to == Some(crate::thermal::spec::MeltsTo::Fluid) && self.fluid.is_none()
+                {
+                    return Err(SceneError::invalid(
+                        key("melts_to"),
+                        "fluid",
+                        "a melt can only become fluid in a scene with a [fluid] table",
+                    ));
+                }
+                if m.solidifies_to == crate::thermal::spec::SolidifiesTo::Grain
+                    && !self
+                        .dem
+                        .as_ref()
+                        .is_some_and(|d| d.materials.iter().any(|g| g.material == m.material))
+                {
+                    return Err(SceneError::invalid(
+                        key("solidifies_to"),
+                        "grain",
+                        "needs a [[dem.materials]] entry for the material",
+                    ));
+                }
+            }
             if self.fluid.is_none() && self.time.dt.is_none() {
                 return Err(SceneError::invalid(
                     "time.dt",

@@ -231,9 +231,10 @@ impl<const D: usize> Dem<D> {
         let dist = dist2.sqrt();
         let overlap = reach - dist;
         let n = d / dist;
-        // (A grain melted into fluid since the candidates were built is no partner any more.)
+        // A grain melted into fluid since the candidates were built is no partner any more; one
+        // that has solidified again (re-solidified slag, kind solid) is a fixed partner.
         let b_grain = self.moves(parts, b);
-        if self.is_grain[b] && !b_grain {
+        if !b_grain && !parts.kind[b].is_boundary() {
             slot.spring = V3::zeros();
             return PairOut::default();
         }

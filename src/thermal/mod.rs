@@ -103,8 +103,10 @@ pub struct Thermal<const D: usize> {
     surfaces: Vec<Surface>,
     solver: Box<dyn LinearSolver>,
     laplacian_factor: f64,
-    /// The scene has a fluid, and melting may change kinds.
-    change_kind: bool,
+    /// Per scene material: a fully molten particle becomes fluid ([`spec::MeltsTo`]).
+    melts_to_fluid: Vec<bool>,
+    /// Per scene material: the kind a melt takes when solid again ([`spec::SolidifiesTo`]).
+    solidifies_to: Vec<Kind>,
     /// Heat paths another model supplies for some pairs (the grain contacts of
     /// [`crate::coupling::grain_heat`] when the scene has `[dem]`).
     pair_paths: Option<Box<dyn PairPaths<D>>>,
@@ -205,7 +207,18 @@ impl<const D: usize> Thermal<D> {
             molten_once: vec![false; n],
         };
         Thermal {
-            change_kind: spec.change_kind && with_fluid,
+            melts_to_fluid: (0..setup.materials.len())
+                .map(|m| {
+                    spec.material(setup.materials, m)
+                        .is_some_and(|t| spec.melts_to_fluid(t, with_fluid))
+                })
+                .collect(),
+            solidifies_to: (0..setup.materials.len())
+                .map(|m| {
+                    spec.material(setup.materials, m)
+                        .map_or(Kind::Solid, |t| t.solidifies_to.kind())
+                })
+                .collect(),
             spec,
             phases,
             planes,
@@ -556,9 +569,9 @@ impl<const D: usize> Thermal<D> {
         crate::linalg::csr_from_rows(rows.into_iter())
     }
 
-    /// Marks the fully molten particles, and where the scene allows it changes kinds: solid or
-    /// grain (flux) → fluid (molten slag) at f_l = 1, fluid → solid (at rest; re-solidified slag)
-    /// at f_l = 0.
+    /// Marks the fully molten particles, and where their material melts to fluid changes kinds:
+    /// solid or grain (flux) → fluid (molten slag) at f_l = 1, fluid → the material's
+    /// `solidifies_to` at f_l = 0 (a solid at rest: re-solidified slag; or a grain again).
     fn update_kinds(&mut self, parts: &mut Particles<D>) -> (usize, usize) {
         let (mut melted, mut solidified) = (0, 0);
         for a in 0..parts.len() {
@@ -573,7 +586,8 @@ impl<const D: usize> Thermal<D> {
             if fl >= 1.0 {
                 parts.thermal.molten_once[a] = true;
             }
-            if !self.change_kind {
+            let material = parts.material[a] as usize;
+            if !self.melts_to_fluid[material] {
                 continue;
             }
             match parts.kind[a] {
@@ -582,8 +596,11 @@ impl<const D: usize> Thermal<D> {
                     melted += 1;
                 }
                 Kind::Fluid if fl <= 0.0 => {
-                    parts.kind[a] = Kind::Solid;
-                    parts.v[a] = Vector::<D>::zeros();
+                    let kind = self.solidifies_to[material];
+                    parts.kind[a] = kind;
+                    if kind == Kind::Solid {
+                        parts.v[a] = Vector::<D>::zeros();
+                    }
                     solidified += 1;
                 }
                 _ => {}

@@ -56,8 +56,8 @@ pub struct ThermalSpec {
     /// (|R_a| Δt / (m_a c_a), less the round-off floor of the pair sums), is below this [K].
     #[serde(default = "default_iteration_tolerance")]
     pub nonlinear_tolerance: f64,
-    /// Melting turns solid particles into fluid (f_l = 1) and back (f_l = 0) where the scene has a
-    /// `[fluid]` table.
+    /// Default of the materials' `melts_to`: melting turns solid particles into fluid (f_l = 1)
+    /// and back (f_l = 0) where the scene has a `[fluid]` table.
     #[serde(default = "default_true")]
     pub change_kind: bool,
     /// Thermal properties per scene material.
@@ -96,6 +96,49 @@ pub struct ThermalMaterial {
     /// Latent heat of fusion [J/kg].
     #[serde(default)]
     pub latent_heat: f64,
+    /// What a fully molten (f_l = 1) particle of this material becomes: `fluid` (the pressure
+    /// scheme moves it) or `none` (it keeps its kind: base metal that only stores latent heat, or
+    /// molten flux that stays a DEM grain). Default: `fluid` where the scene has `[fluid]` and
+    /// `change_kind` is true, else `none`.
+    #[serde(default)]
+    pub melts_to: Option<MeltsTo>,
+    /// What a melt of this material becomes when it is solid again (f_l = 0): `solid` (at rest, a
+    /// wall to the fluid and a fixed contact partner to grains; the default) or `grain` (a DEM
+    /// grain again; every body of the material must then be of kind `grain`, so that each such
+    /// particle has its contact law and its sphere's mass).
+    #[serde(default)]
+    pub solidifies_to: SolidifiesTo,
+}
+
+/// What a fully molten particle becomes ([`ThermalMaterial::melts_to`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeltsTo {
+    /// A fluid particle.
+    Fluid,
+    /// Its own kind (it melts in the thermal sense only).
+    None,
+}
+
+/// What a melt becomes when solid again ([`ThermalMaterial::solidifies_to`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolidifiesTo {
+    /// A solid particle at rest.
+    #[default]
+    Solid,
+    /// A DEM grain.
+    Grain,
+}
+
+impl SolidifiesTo {
+    /// The particle kind.
+    pub fn kind(self) -> crate::particles::Kind {
+        match self {
+            SolidifiesTo::Solid => crate::particles::Kind::Solid,
+            SolidifiesTo::Grain => crate::particles::Kind::Grain,
+        }
+    }
 }
 
 impl ThermalMaterial {
@@ -228,6 +271,29 @@ impl ThermalSpec {
                     "must be ≥ 0 and finite",
                 ));
             }
+            if m.melts_to == Some(MeltsTo::Fluid) && m.melting_point.is_none() {
+                return Err(SceneError::invalid(
+                    key("melts_to"),
+                    "fluid",
+                    "needs a melting_point",
+                ));
+            }
+            if m.solidifies_to == SolidifiesTo::Grain
+                && let Some(b) = setup
+                    .bodies
+                    .iter()
+                    .find(|b| b.material == m.material && b.kind != crate::particles::Kind::Grain)
+            {
+                return Err(SceneError::invalid(
+                    key("solidifies_to"),
+                    "grain",
+                    format!(
+                        "only grains may become grains again (their sphere's mass and contact law); body `{}` of this material is of kind `{}`",
+                        b.name,
+                        b.kind.name()
+                    ),
+                ));
+            }
             if m.latent_heat > 0.0 && m.melting_point.is_none() {
                 return Err(SceneError::invalid(
                     key("latent_heat"),
@@ -318,6 +384,16 @@ impl ThermalSpec {
             }
         }
         Ok(())
+    }
+
+    /// Whether a fully molten particle of thermal material `m` becomes fluid, in a scene with
+    /// (`with_fluid`) or without a `[fluid]` table.
+    pub fn melts_to_fluid(&self, m: &ThermalMaterial, with_fluid: bool) -> bool {
+        with_fluid
+            && match m.melts_to {
+                Some(rule) => rule == MeltsTo::Fluid,
+                None => self.change_kind,
+            }
     }
 
     /// The thermal entry of scene material `m` (an index into `materials`), if any.

@@ -1,0 +1,228 @@
+//! Per-material phase rules (issue 15, G4): in one scene base metal melts in the thermal sense only
+//! (`melts_to = "none"`) while flux becomes fluid; a grain rests on re-solidified slag; bad rules
+//! are errors that name the key.
+
+use isph::particles::Kind;
+use isph::scene::Scene;
+use isph::sim::Simulation;
+use isph::thermal::enthalpy::PLATEAU_WIDTH;
+use std::path::Path;
+
+/// Two blocks side by side, 2-D, heated uniformly by P = 1e6 W/m³ with no conduction between
+/// them (the gap is wider than the kernel support) and no gravity: "plate" (`melts_to = "none"`)
+/// and "flux" (the default, fluid).
+const TWO_BLOCKS: &str = r#"
+dim = 2
+dx = 0.001
+[domain]
+min = [-0.01, -0.01]
+max = [0.03, 0.02]
+[time]
+t_end = 0.04
+dt = 1e-3
+output_interval = 0.01
+[[materials]]
+name = "steel"
+density = 1000.0
+[[materials]]
+name = "flux"
+density = 1000.0
+viscosity = 1e-3
+[[bodies]]
+name = "plate"
+kind = "solid"
+material = "steel"
+shape = { type = "box", min = [0.0, 0.0], max = [0.005, 0.005] }
+[[bodies]]
+name = "flux"
+kind = "solid"
+material = "flux"
+shape = { type = "box", min = [0.012, 0.0], max = [0.017, 0.005] }
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+[thermal]
+solver = "cholesky"
+nonlinear_tolerance = 1e-10
+[[thermal.materials]]
+material = "steel"
+conductivity = 1.0
+specific_heat = 1.0
+liquid_specific_heat = 2.0
+melting_point = 310.0
+latent_heat = 10.0
+melts_to = "none"
+[[thermal.materials]]
+material = "flux"
+conductivity = 1.0
+specific_heat = 1.0
+melting_point = 310.0
+latent_heat = 10.0
+[[thermal.bodies]]
+body = "plate"
+initial = 300.0
+power = 1e6
+[[thermal.bodies]]
+body = "flux"
+initial = 300.0
+power = 1e6
+"#;
+
+/// The analytic temperature of a body heated uniformly at P from T0 at rest: dh/dt = P/ρ, so
+/// T = T0 + P t/(ρ c_s) up to T_m (at t1 = ρ c_s ΔT/P = 10 ms), T_m + δ f_l during the plateau of
+/// ρL/P = 10 ms (δ: the enthalpy model's documented plateau width, 1e-3 K), then
+/// T_m + δ + P (t − t2)/(ρ c_l).
+fn heated(t: f64) -> (f64, f64) {
+    let (rho, p, cs, cl, t0, tm, l) = (1000.0, 1e6, 1.0, 2.0, 300.0, 310.0, 10.0);
+    let t1 = rho * cs * (tm - t0) / p;
+    let t2 = t1 + rho * l / p;
+    if t <= t1 {
+        (t0 + p * t / (rho * cs), 0.0)
+    } else if t <= t2 {
+        let fl = (t - t1) / (t2 - t1);
+        (tm + PLATEAU_WIDTH * fl, fl)
+    } else {
+        (tm + PLATEAU_WIDTH + p * (t - t2) / (rho * cl), 1.0)
+    }
+}
+
+#[test]
+fn base_metal_holds_at_its_melting_point_and_keeps_its_kind_while_flux_turns_fluid() {
+    let scene = Scene::parse(TWO_BLOCKS, "two blocks", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let plate: Vec<usize> = (0..sim.particles.len())
+        .filter(|&i| sim.particles.body[i] == 0)
+        .collect();
+    let flux: Vec<usize> = (0..sim.particles.len())
+        .filter(|&i| sim.particles.body[i] == 1)
+        .collect();
+    let mut plateau_steps = 0;
+    for _ in 0..40 {
+        sim.step_once().unwrap();
+        let (t_exact, fl) = heated(sim.t);
+        for &a in &plate {
+            let t = sim.particles.thermal.temperature[a];
+            assert!(
+                (t - t_exact).abs() < 1e-6,
+                "t = {:.4}: plate T {t} vs {t_exact}",
+                sim.t
+            );
+            assert_eq!(
+                sim.particles.kind[a],
+                Kind::Solid,
+                "the plate melts to none"
+            );
+        }
+        if fl > 0.0 && fl < 1.0 {
+            plateau_steps += 1;
+        }
+        // The flux is fluid from the step its latent heat is taken up (t = 20 ms), and not before.
+        let fluid = flux
+            .iter()
+            .filter(|&&a| sim.particles.kind[a] == Kind::Fluid)
+            .count();
+        let expected = if fl >= 1.0 { flux.len() } else { 0 };
+        assert_eq!(
+            fluid, expected,
+            "t = {:.4}: {fluid} flux particles fluid",
+            sim.t
+        );
+    }
+    assert!(plateau_steps >= 9, "{plateau_steps} steps on the plateau");
+    // Both blocks were fully molten at some step.
+    assert!(plate.iter().all(|&a| sim.particles.thermal.molten_once[a]));
+    assert!(flux.iter().all(|&a| sim.particles.thermal.molten_once[a]));
+}
+
+/// A grain dropped onto a 3 × 3 layer of re-solidified slag — former grains that melted and froze
+/// again, so their kind is `solid` (as the thermal step leaves them; set directly here, since the
+/// unit under test is the DEM's partner rule) — comes to rest on it, one diameter above the layer
+/// less the static overlap m g/k (2.6e-8 m here), instead of falling through it.
+#[test]
+fn a_grain_rests_on_resolidified_slag() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let base = std::fs::read_to_string(root.join("cases/dem_drop.toml")).unwrap();
+    let text = base.replace(
+        "name = \"wall\"\nkind = \"wall\"\nmaterial = \"glass\"\nshape = { type = \"box\", min = [0.0, 0.0, 0.0], max = [0.001, 0.001, 0.001] }",
+        "name = \"slag\"\nkind = \"grain\"\nmaterial = \"glass\"\nshape = { type = \"box\", min = [-0.001, -0.001, 0.0], max = [0.002, 0.002, 0.001] }",
+    );
+    assert_ne!(text, base);
+    let overrides: Vec<String> = [
+        "gravity=[0.0, 0.0, -9.81]",
+        "bodies.1.velocity=[0.0, 0.0, 0.0]",
+        "dem.materials.0.restitution=0.1",
+        "time.dt=1e-4",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scene = Scene::parse(&text, "grain on slag", &overrides).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<3>::new(scene).unwrap();
+    let slag: Vec<usize> = (0..sim.particles.len())
+        .filter(|&i| sim.particles.body[i] == 0)
+        .collect();
+    assert_eq!(slag.len(), 9);
+    for &a in &slag {
+        sim.particles.kind[a] = Kind::Solid;
+    }
+    let grain = (0..sim.particles.len())
+        .find(|&i| sim.particles.body[i] == 1)
+        .unwrap();
+    let top = sim.particles.x[slag[4]][2];
+    for _ in 0..2000 {
+        sim.step_once().unwrap();
+    }
+    let m = sim.particles.mass[grain];
+    let rest = top + 0.001 - m * 9.81 / 1000.0;
+    let z = sim.particles.x[grain][2];
+    println!(
+        "grain on slag: z {z:.6e}, expected {rest:.6e}, v {:.2e}",
+        sim.particles.v[grain].norm()
+    );
+    assert!(
+        (z - rest).abs() < 0.01 * 0.001,
+        "grain at {z}, rest at {rest}"
+    );
+    assert!(sim.particles.v[grain].norm() < 1e-4);
+    for &a in &slag {
+        assert_eq!(sim.particles.v[a].norm(), 0.0, "slag moved");
+    }
+}
+
+/// `melts_to = "fluid"` without a `[fluid]` table and `solidifies_to = "grain"` for a material with
+/// non-grain bodies or without a DEM entry are errors that name the key.
+#[test]
+fn bad_phase_rules_name_their_key() {
+    let no_fluid = TWO_BLOCKS
+        .replace("[fluid]\nscheme = \"ppe\"\nsolver = \"cholesky\"\n", "")
+        .replace(
+            "melting_point = 310.0\nlatent_heat = 10.0\n[[thermal.bodies]]",
+            "melting_point = 310.0\nlatent_heat = 10.0\nmelts_to = \"fluid\"\n[[thermal.bodies]]",
+        );
+    let err = Scene::parse(&no_fluid, "no fluid", &[])
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("thermal.materials[1].melts_to"),
+        "{err}"
+    );
+    let to_grain = TWO_BLOCKS.replace(
+        "melts_to = \"none\"",
+        "melts_to = \"fluid\"\nsolidifies_to = \"grain\"",
+    );
+    let err = Scene::parse(&to_grain, "to grain", &[])
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("thermal.materials[0].solidifies_to"),
+        "{err}"
+    );
+    let unknown = TWO_BLOCKS.replace("melts_to = \"none\"", "melts_to = \"gas\"");
+    let err = Scene::parse(&unknown, "unknown", &[]).unwrap_err();
+    assert!(err.to_string().contains("melts_to"), "{err}");
+}
