@@ -30,9 +30,12 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
         let mi = scene.material_index(&body.material).unwrap_or(0);
         let rho0 = scene.materials[mi].density;
         let mass = rho0 * scene.dx.powi(D as i32);
+        // A driven body starts at its prescribed velocity, unless a start trigger holds it.
+        let held = scene.time.start_after_melted.is_some();
         let v0 = body
             .velocity
             .as_ref()
+            .or(body.motion.as_ref().filter(|_| !held).map(|m| &m.velocity))
             .map(|v| Vector::<D>::from_fn(|k, _| v[k]))
             .unwrap_or_else(Vector::<D>::zeros);
         let before = parts.len();

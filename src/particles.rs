@@ -51,9 +51,10 @@ impl Kind {
         }
     }
 
-    /// True for kinds that never move by themselves (walls and solids bound the fluid).
+    /// True for kinds that no physics moves (walls, solids, and driven bodies, which move only
+    /// by their prescribed motion): boundaries to the fluid and fixed-mass partners to grains.
     pub fn is_boundary(self) -> bool {
-        matches!(self, Kind::Wall | Kind::Solid)
+        matches!(self, Kind::Wall | Kind::Solid | Kind::Driven)
     }
 }
 

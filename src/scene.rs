@@ -5,6 +5,7 @@
 //! are done by [`crate::geometry::build`].
 
 use crate::kernel::KernelKind;
+use crate::particles::Kind;
 pub use crate::setup::{Body, Face, Flow, Material, SceneError, Setup, Shape, positive, vector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -94,6 +95,11 @@ pub struct TimeSpec {
     /// Stop after this many steps even before `t_end`.
     #[serde(default)]
     pub max_steps: Option<u64>,
+    /// Hold every motion — fluid, grains, driven bodies — until this many particles have been
+    /// fully molten (f_l = 1) at some step; only heat flows before (Komen et al. 2017: 150,
+    /// 2018: 120). Needs `[thermal]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_after_melted: Option<usize>,
 }
 
 /// What a scene is measured against (`isph compare`, `isph converge`).
@@ -294,6 +300,13 @@ impl Scene {
             return Err(SceneError::invalid("time.cfl", c, "must be in (0, 1]"));
         }
         positive("time.output_interval", t.output_interval)?;
+        if t.start_after_melted.is_some() && self.thermal.is_none() {
+            return Err(SceneError::invalid(
+                "time.start_after_melted",
+                t.start_after_melted,
+                "counts molten particles: the scene needs a [thermal] table",
+            ));
+        }
         if t.max_steps == Some(0) {
             return Err(SceneError::invalid("time.max_steps", 0, "must be ≥ 1"));
         }
@@ -371,6 +384,36 @@ impl Scene {
             }
             if let Some(v) = &b.velocity {
                 vector(&key("velocity"), v, self.dim)?;
+            }
+            match (&b.motion, b.kind) {
+                (Some(m), Kind::Driven) => {
+                    vector(&key("motion.velocity"), &m.velocity, self.dim)?;
+                    if let Some(s) = &m.surface_velocity {
+                        vector(&key("motion.surface_velocity"), s, self.dim)?;
+                    }
+                    if b.velocity.is_some() {
+                        return Err(SceneError::invalid(
+                            key("velocity"),
+                            b.velocity.as_ref(),
+                            "a driven body moves at its motion.velocity; leave `velocity` out",
+                        ));
+                    }
+                }
+                (None, Kind::Driven) => {
+                    return Err(SceneError::invalid(
+                        key("motion"),
+                        "absent",
+                        "a driven body needs motion = { velocity = [...] } (and optionally surface_velocity)",
+                    ));
+                }
+                (Some(_), kind) => {
+                    return Err(SceneError::invalid(
+                        key("motion"),
+                        kind.name(),
+                        "only bodies of kind `driven` have a prescribed motion",
+                    ));
+                }
+                (None, _) => {}
             }
             if let Some(Flow::TaylorGreen { speed }) = b.flow {
                 if !speed.is_finite() {

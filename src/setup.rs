@@ -124,10 +124,38 @@ pub struct Body {
     /// Initial flow field over the body (replaces `velocity`).
     #[serde(default)]
     pub flow: Option<Flow>,
+    /// Prescribed motion of a `driven` body (required for that kind, refused for the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion>,
     /// Shapes carved out of this body: lattice sites inside any of them are left out (a wire, an
     /// arc column or a cavity in the powder). Boxes, balls, cylinders and half-ellipsoids.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub exclude: Vec<Shape>,
+}
+
+/// The prescribed motion of a driven body (a welding wire, the arc particles riding with it).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Motion {
+    /// Velocity of the body [m/s]: its particles move by it every step.
+    pub velocity: Vec<f64>,
+    /// An apparent velocity of the body's surface [m/s] that only grain contacts and the fluid's
+    /// viscosity feel, added to `velocity` there (Komen et al. 2017: the wire feed, given to the
+    /// wire particles "only when velocities are computed" while the wire does not move that way).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_velocity: Option<Vec<f64>>,
+}
+
+/// Per body, the surface velocity of its motion (zero for bodies without one), indexed like the
+/// scene's bodies: what a contact or the viscosity adds to a driven particle's velocity.
+pub fn surface_velocities<const D: usize>(bodies: &[Body]) -> Vec<crate::particles::Vector<D>> {
+    bodies
+        .iter()
+        .map(|b| {
+            let s = b.motion.as_ref().and_then(|m| m.surface_velocity.as_ref());
+            crate::particles::Vector::<D>::from_fn(|k, _| s.map_or(0.0, |s| s[k]))
+        })
+        .collect()
 }
 
 /// Initial flow fields with an analytic solution.

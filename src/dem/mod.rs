@@ -127,6 +127,8 @@ pub struct Dem<const D: usize> {
     laws: Vec<Option<(PairLaw, f64)>>,
     /// The particle is a grain with a law (a moving contact partner).
     is_grain: Vec<bool>,
+    /// Per scene body, the surface velocity a contact adds to a driven partner's velocity.
+    surface_velocity: Vec<Vector<D>>,
     /// The external load per grain of the current step (empty without one).
     external_loads: Vec<Option<ExternalLoad<D>>>,
     /// The mean drag β (ũ − v) per grain over the last step's sub-steps (for the reaction).
@@ -246,7 +248,7 @@ impl<const D: usize> Dem<D> {
                     reach = reach.max(m.diameter.max(r + 0.5 * setup.dx));
                     d_min = d_min.min(m.diameter);
                 }
-                Kind::Wall | Kind::Solid => radius[a] = 0.5 * setup.dx,
+                Kind::Wall | Kind::Solid | Kind::Driven => radius[a] = 0.5 * setup.dx,
                 _ => {}
             }
         }
@@ -290,6 +292,7 @@ impl<const D: usize> Dem<D> {
             alpha: vec![V3::zeros(); n],
             primed: false,
             is_grain: laws.iter().map(Option::is_some).collect(),
+            surface_velocity: crate::setup::surface_velocities::<D>(setup.bodies),
             external_loads: Vec::new(),
             mean_drag: Vec::new(),
             laws,

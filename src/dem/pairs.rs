@@ -4,7 +4,7 @@
 use super::Dem;
 use super::contact::{self, PairLaw, V3};
 use crate::operators::Pairs;
-use crate::particles::{Particles, Vector};
+use crate::particles::{Kind, Particles, Vector};
 use rayon::prelude::*;
 
 /// What the contacts of one grain sum to: force, torque, the number of contacts and its largest
@@ -240,6 +240,10 @@ impl<const D: usize> Dem<D> {
         }
         let (wb, vb) = if b_grain {
             (parts.dem.omega[b], to3::<D>(&parts.v[b]))
+        } else if parts.kind[b] == Kind::Driven {
+            // A moving partner: its velocity plus its body's apparent surface velocity.
+            let v = parts.v[b] + self.surface_velocity[parts.body[b] as usize];
+            (V3::zeros(), to3::<D>(&v))
         } else {
             (V3::zeros(), V3::zeros())
         };

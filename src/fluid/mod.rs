@@ -250,6 +250,8 @@ pub struct FluidCore<const D: usize> {
     velocity_scale: f64,
     /// The density is the summation density ([`PressureScheme::summation_density`]).
     density_is_summation: bool,
+    /// Per scene body, the apparent surface velocity of a driven body (viscosity only).
+    surface_velocity: Vec<Vector<D>>,
     dx: f64,
 }
 
@@ -298,6 +300,7 @@ impl<const D: usize> FluidCore<D> {
                 .unwrap_or(scheme.default_artificial_viscosity()),
             velocity_scale: scheme.sound_speed().unwrap_or(reference_speed),
             density_is_summation: scheme.summation_density(),
+            surface_velocity: crate::setup::surface_velocities::<D>(setup.bodies),
             dx: setup.dx,
             spec,
         }
@@ -377,9 +380,9 @@ impl<const D: usize> FluidCore<D> {
 
     /// Predictor: u* = u + Δt (ν∇²u + Π + g), Morris et al. (1997) eq. 8, with Monaghan's (1992)
     /// artificial viscosity Π when enabled; walls are at rest (no-slip, [`Fluid::wall_velocity`])
-    /// for viscosity. Boundary entries hold Δt g: in the projection's ∇·u* the walls move with the
-    /// fluid's gravity step, because their PPE rows impose ∂p/∂n = ρ0 g·n, which already balances
-    /// gravity at the wall.
+    /// for viscosity. Boundary entries hold Δt g (plus a driven boundary's velocity): in the
+    /// projection's ∇·u* the walls move with the fluid's gravity step, because their PPE rows
+    /// impose ∂p/∂n = ρ0 g·n, which already balances gravity at the wall.
     fn predictor(
         &self,
         parts: &Particles<D>,
@@ -395,10 +398,11 @@ impl<const D: usize> FluidCore<D> {
             .with_min_len(512)
             .map(|a| {
                 if parts.kind[a] != Kind::Fluid {
-                    return if parts.kind[a].is_boundary() {
-                        self.gravity * dt
-                    } else {
-                        Vector::<D>::zeros()
+                    return match parts.kind[a] {
+                        // A driven boundary carries its motion into ∇·u*.
+                        Kind::Driven => parts.v[a] + self.gravity * dt,
+                        kind if kind.is_boundary() => self.gravity * dt,
+                        _ => Vector::<D>::zeros(),
                     };
                 }
                 let mut visc = Vector::<D>::zeros();

@@ -8,10 +8,12 @@ use rayon::prelude::*;
 
 impl<const D: usize> FluidCore<D> {
     /// Velocities the wall particles take in the viscous term: u_w = 2 u_wall − ũ_w with ũ_w the
-    /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them and walls at rest (Adami,
-    /// Hu & Adams 2012, eq. 23), so that the velocity vanishes on the wall surface, half a spacing
-    /// in front of the first wall layer. With u_w = 0 the no-slip plane sat on that layer, the
-    /// channel was a spacing wider than its walls, and Poiseuille flow started up 7 % too fast.
+    /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them (Adami, Hu & Adams 2012,
+    /// eq. 23), so that the fluid takes the wall's velocity on the wall surface, half a spacing in
+    /// front of the first wall layer. u_wall is 0 for walls and solids, and for a driven body its
+    /// velocity plus its apparent surface velocity. With u_w = 0 the no-slip plane sat on the first
+    /// layer, the channel was a spacing wider than its walls, and Poiseuille flow started up 7 %
+    /// too fast.
     pub(super) fn wall_velocity(&self, parts: &Particles<D>, pairs: &Pairs<D>) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
         (0..parts.len())
@@ -29,7 +31,13 @@ impl<const D: usize> FluidCore<D> {
                         den += w;
                     }
                 });
-                if den > 0.0 { -sum / den } else { sum }
+                let shepard = if den > 0.0 { sum / den } else { sum };
+                if parts.kind[a] == Kind::Driven {
+                    let u_wall = parts.v[a] + self.surface_velocity[parts.body[a] as usize];
+                    u_wall * 2.0 - shepard
+                } else {
+                    -shepard
+                }
             })
             .collect()
     }

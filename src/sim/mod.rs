@@ -117,6 +117,8 @@ pub struct Simulation<const D: usize> {
     pub loads: Loads<D>,
     /// The scene's `[[body_forces]]`.
     body_forces: Vec<BodyForce<D>>,
+    /// When motion started [s]: 0 unless `time.start_after_melted` holds it (`None` while held).
+    pub motion_started: Option<f64>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -175,6 +177,7 @@ impl<const D: usize> Simulation<D> {
                 gas: GasGap::of(spec),
             }));
         }
+        let scene_start = scene.time.start_after_melted;
         Ok(Simulation {
             scene,
             particles,
@@ -190,6 +193,10 @@ impl<const D: usize> Simulation<D> {
             removed: 0,
             loads: Loads::default(),
             body_forces,
+            motion_started: match scene_start {
+                Some(_) => None,
+                None => Some(0.0),
+            },
         })
     }
 
@@ -313,7 +320,9 @@ impl<const D: usize> Simulation<D> {
             kernel: &self.kernel,
             domain: &self.domain,
         };
-        if let Some(dem) = &mut self.dem {
+        // Before a start trigger fires only heat flows: no grain, fluid or driven body moves.
+        let moving = self.motion_started.is_some();
+        if let Some(dem) = self.dem.as_mut().filter(|_| moving) {
             let report = match &self.fluid {
                 // Two-way coupling: the grains' drag reaction is a load on the fluid.
                 Some(fluid) => grain_fluid::step(
@@ -329,7 +338,7 @@ impl<const D: usize> Simulation<D> {
             .map_err(|source| SimError::Dem { t: self.t, source })?;
             record.dem = Some(report);
         }
-        if let Some(fluid) = &mut self.fluid {
+        if let Some(fluid) = self.fluid.as_mut().filter(|_| moving) {
             record.fluid = Some(fluid.step(&mut self.particles, &pairs, &self.loads, dt)?);
         }
         if let Some(thermal) = &mut self.thermal {
@@ -338,11 +347,29 @@ impl<const D: usize> Simulation<D> {
                 .map_err(|source| SimError::Thermal { t: self.t, source })?;
             record.thermal = Some(report);
         }
+        if moving {
+            self.move_driven(dt);
+        }
         for x in &mut self.particles.x {
             self.domain.wrap(x);
         }
         self.t += dt;
         self.step += 1;
+        if let Some(n) = self.scene.time.start_after_melted {
+            if !moving
+                && self
+                    .particles
+                    .thermal
+                    .molten_once
+                    .iter()
+                    .filter(|&&m| m)
+                    .count()
+                    >= n
+            {
+                self.start_motion();
+            }
+            record.motion_held = Some(self.motion_started.is_none());
+        }
         let removed = self.remove_lone_escapers();
         self.removed += removed;
         if self.removed > 0 {
@@ -351,6 +378,32 @@ impl<const D: usize> Simulation<D> {
         self.check_state()?;
         record.wall_step_s = t0.elapsed().as_secs_f64();
         Ok(record)
+    }
+
+    /// Moves the driven particles by their prescribed velocity over a step of `dt`.
+    fn move_driven(&mut self, dt: f64) {
+        use crate::particles::Kind;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Driven {
+                p.x[i] += p.v[i] * dt;
+            }
+        }
+    }
+
+    /// Ends the hold of `time.start_after_melted`: from the next step every module moves its
+    /// particles, and the driven bodies take their prescribed velocity.
+    fn start_motion(&mut self) {
+        use crate::particles::Kind;
+        self.motion_started = Some(self.t);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Driven
+                && let Some(m) = &self.scene.bodies[p.body[i] as usize].motion
+            {
+                p.v[i] = crate::particles::Vector::<D>::from_fn(|k, _| m.velocity[k]);
+            }
+        }
     }
 
     /// Takes out of the run the fluid particles that left the domain alone — no fluid neighbour in

@@ -30,6 +30,9 @@ pub struct StepRecord {
     /// The thermal module's report, when the scene has `[thermal]`.
     #[serde(flatten)]
     pub thermal: Option<ThermalReport>,
+    /// With `time.start_after_melted`: whether motion is still held after this step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion_held: Option<bool>,
     /// Lone fluid particles taken out of the run so far (only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub removed_particles: Option<usize>,
