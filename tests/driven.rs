@@ -272,3 +272,96 @@ initial = 300.0
     );
     assert!(held_steps > 5, "{held_steps}");
 }
+
+/// The papers' wire (Ø 1.5 mm, 3 × 3 sites) driven at 5 mm/s through a bed of flux grains (d 0.5
+/// mm, k 100 N/m, the papers' values) for 2 mm; the powder is carved out around the wire to its
+/// corner sites (0.74 mm from the axis) plus the contact reach d/2 + dx/2, 1.3 mm: no grain overlaps a wire particle by more than 5 %
+/// of d at any step (checked from the positions), and grains are pushed aside, not passed through
+/// (none ends inside the wire's swept path below its tip).
+#[test]
+fn a_wire_driven_through_a_bed_pushes_the_grains_aside() {
+    let text = r#"
+dim = 3
+dx = 0.000525
+gravity = [0.0, 0.0, -9.81]
+[domain]
+min = [-0.002, -0.002, -0.002]
+max = [0.0085, 0.0052, 0.0075]
+[time]
+t_end = 0.4
+output_interval = 0.1
+[[materials]]
+name = "flux"
+density = 3230.0
+[[materials]]
+name = "steel"
+density = 7800.0
+[[bodies]]
+name = "powder"
+kind = "grain"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.0063, 0.00315, 0.00315] }
+exclude = [{ type = "cylinder", base = [0.00105, 0.001575, 0.0], axis = [0.0, 0.0, 1.0], radius = 0.0013, length = 0.006 }]
+[[bodies]]
+name = "wire"
+kind = "driven"
+material = "steel"
+motion = { velocity = [0.005, 0.0, 0.0] }
+shape = { type = "cylinder", base = [0.00105, 0.001575, 0.001], axis = [0.0, 0.0, 1.0], radius = 0.00075, length = 0.0042 }
+[[bodies]]
+name = "box"
+kind = "wall"
+material = "flux"
+shape = { type = "container", min = [0.0, 0.0, 0.0], max = [0.0063, 0.00315, 0.0063], layers = 1 }
+[dem]
+steps_per_contact = 20
+[[dem.materials]]
+material = "flux"
+diameter = 0.0005
+stiffness = 100.0
+restitution = 0.5
+friction = 0.1
+"#;
+    let scene = Scene::parse(text, "wire through bed", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<3>::new(scene).unwrap();
+    let p = &sim.particles;
+    let wire: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Driven)
+        .collect();
+    let grains: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Grain).collect();
+    assert_eq!(wire.len(), 9 * 8);
+    let reach = 0.25e-3 + 0.5 * 0.000525;
+    let mut worst = 0.0f64;
+    while sim.t < 0.4 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+        let p = &sim.particles;
+        for &g in &grains {
+            for &w in &wire {
+                worst = worst.max((reach - (p.x[g] - p.x[w]).norm()) / 0.5e-3);
+            }
+        }
+    }
+    let p = &sim.particles;
+    let axis = (0.00105 + 0.005 * sim.t, 0.001575);
+    let mean_x = wire.iter().map(|&w| p.x[w][0]).sum::<f64>() / wire.len() as f64;
+    assert!(
+        (mean_x - axis.0).abs() < 1e-12,
+        "wire axis at {mean_x}, {} expected",
+        axis.0
+    );
+    let inside = grains
+        .iter()
+        .filter(|&&g| {
+            let x = p.x[g];
+            let r = ((x[0] - axis.0).powi(2) + (x[1] - axis.1).powi(2)).sqrt();
+            r < 0.75e-3 && x[2] > 1e-3
+        })
+        .count();
+    println!(
+        "wire through bed: largest grain-wire overlap {:.4} d, {inside} grains inside the wire",
+        worst.max(0.0)
+    );
+    assert!(worst < 0.05, "overlap {worst} d");
+    assert_eq!(inside, 0);
+}
