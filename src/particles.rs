@@ -163,6 +163,39 @@ impl<const D: usize> Particles<D> {
         self.body.push(body);
     }
 
+    /// True when every module column that is filled has one entry per particle (a module that
+    /// is not set up leaves its columns empty).
+    pub fn columns_agree(&self) -> bool {
+        let n = self.len();
+        let ok = |len: usize| len == 0 || len == n;
+        [
+            self.v.len(),
+            self.mass.len(),
+            self.rho.len(),
+            self.p.len(),
+            self.kind.len(),
+        ]
+        .iter()
+        .chain([self.material.len(), self.body.len()].iter())
+        .all(|&l| l == n)
+            && [
+                self.fluid.rho0.len(),
+                self.fluid.mu.len(),
+                self.fluid.surface.len(),
+                self.dem.radius.len(),
+                self.dem.inertia.len(),
+                self.dem.omega.len(),
+                self.thermal.active.len(),
+                self.thermal.fixed.len(),
+                self.thermal.power.len(),
+                self.thermal.enthalpy.len(),
+                self.thermal.temperature.len(),
+                self.thermal.molten_once.len(),
+            ]
+            .iter()
+            .all(|&l| ok(l))
+    }
+
     /// Volume m/ρ of particle `i` [m^D].
     #[inline]
     pub fn volume(&self, i: usize) -> f64 {

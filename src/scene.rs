@@ -60,6 +60,9 @@ pub struct Scene {
     /// Uniform body forces on named bodies ([`crate::models::BodyForce`]).
     #[serde(default)]
     pub body_forces: Vec<crate::models::BodyForceSpec>,
+    /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub droplets: Option<crate::models::DropletSpec>,
 }
 
 /// The simulation box.
@@ -446,6 +449,16 @@ impl Scene {
                     ));
                 }
                 self.validate_shape(&k, e)?;
+            }
+        }
+        if let Some(d) = &self.droplets {
+            d.validate(&self.bodies, &self.materials)?;
+            if self.fluid.is_none() {
+                return Err(SceneError::invalid(
+                    "droplets",
+                    &d.wire,
+                    "droplets are fluid particles: the scene needs a [fluid] table",
+                ));
             }
         }
         self.check_particle_budget()?;

@@ -170,6 +170,12 @@ impl<const D: usize> Fluid<D> {
         Fluid { core, scheme }
     }
 
+    /// Gives particles appended since the last call their fluid state
+    /// ([`crate::sim::Simulation::append`]).
+    pub fn grow(&self, setup: &Setup, parts: &mut Particles<D>) {
+        FluidCore::<D>::fill_columns(setup, parts);
+    }
+
     /// The scheme's label ([`PressureScheme::label`]).
     pub fn label(&self) -> String {
         self.scheme.label()
@@ -267,19 +273,8 @@ impl<const D: usize> FluidCore<D> {
     ) -> Self {
         let g = &setup.gravity;
         let gravity = Vector::<D>::from_fn(|k, _| g[k]);
-        parts.fluid = FluidColumns {
-            rho0: parts
-                .material
-                .iter()
-                .map(|&m| setup.materials[m as usize].density)
-                .collect(),
-            mu: parts
-                .material
-                .iter()
-                .map(|&m| setup.materials[m as usize].viscosity)
-                .collect(),
-            surface: vec![false; parts.len()],
-        };
+        parts.fluid = FluidColumns::default();
+        Self::fill_columns(setup, parts);
         let threshold = spec
             .free_surface_threshold
             .unwrap_or(if D == 2 { 0.75 } else { 0.8 });
@@ -303,6 +298,18 @@ impl<const D: usize> FluidCore<D> {
             surface_velocity: crate::setup::surface_velocities::<D>(setup.bodies),
             dx: setup.dx,
             spec,
+        }
+    }
+
+    /// Fills the fluid columns of the particles that have none yet (all at set-up, the appended
+    /// ones later): their material's ρ0 and μ, no surface flag.
+    fn fill_columns(setup: &Setup, parts: &mut Particles<D>) {
+        let from = parts.fluid.rho0.len();
+        for a in from..parts.len() {
+            let m = &setup.materials[parts.material[a] as usize];
+            parts.fluid.rho0.push(m.density);
+            parts.fluid.mu.push(m.viscosity);
+            parts.fluid.surface.push(false);
         }
     }
 

@@ -1,12 +1,15 @@
-//! Body forces and sources: models that add loads to particles each step.
+//! Body forces and sources: models that add loads to particles each step, and the droplet
+//! emitter that adds particles.
 //!
 //! Every step [`Loads`] starts at zero; couplings (the DEM drag reaction) and models
 //! ([`BodyForce`]) add to it, and each pressure scheme's predictor reads the sum. Loads add, never
 //! overwrite, so any number of forces act at once.
 
 mod body_force;
+mod droplets;
 
 pub use body_force::{BodyForce, BodyForceSpec};
+pub use droplets::{DropletSpec, Emitter};
 
 use crate::particles::Vector;
 

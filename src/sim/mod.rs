@@ -119,6 +119,12 @@ pub struct Simulation<const D: usize> {
     body_forces: Vec<BodyForce<D>>,
     /// When motion started [s]: 0 unless `time.start_after_melted` holds it (`None` while held).
     pub motion_started: Option<f64>,
+    /// The scene's droplet emitter.
+    pub emitter: Option<crate::models::Emitter>,
+    /// Particles appended during the run ([`Simulation::append`]).
+    pub appended: usize,
+    /// Their enthalpy Σ m h when appended [J (per metre in 2-D)]: heat advected into the run.
+    pub appended_enthalpy: f64,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -178,6 +184,10 @@ impl<const D: usize> Simulation<D> {
             }));
         }
         let scene_start = scene.time.start_after_melted;
+        let droplet_emitter = scene
+            .droplets
+            .as_ref()
+            .map(|d| crate::models::Emitter::new(d, &scene.bodies, &scene.materials));
         Ok(Simulation {
             scene,
             particles,
@@ -197,6 +207,9 @@ impl<const D: usize> Simulation<D> {
                 Some(_) => None,
                 None => Some(0.0),
             },
+            appended: 0,
+            appended_enthalpy: 0.0,
+            emitter: droplet_emitter,
         })
     }
 
@@ -370,6 +383,17 @@ impl<const D: usize> Simulation<D> {
             }
             record.motion_held = Some(self.motion_started.is_none());
         }
+        if let (Some(start), Some(emitter)) = (self.motion_started, &mut self.emitter)
+            && emitter.due(self.t, start)
+        {
+            let droplet = emitter.detach(&mut self.particles, self.scene.dx);
+            let temperature = emitter.temperature();
+            self.append(&droplet, Some(temperature));
+        }
+        if self.appended > 0 {
+            record.appended_particles = Some(self.appended);
+            record.appended_enthalpy = Some(self.appended_enthalpy);
+        }
         let removed = self.remove_lone_escapers();
         self.removed += removed;
         if self.removed > 0 {
@@ -378,6 +402,49 @@ impl<const D: usize> Simulation<D> {
         self.check_state()?;
         record.wall_step_s = t0.elapsed().as_secs_f64();
         Ok(record)
+    }
+
+    /// Appends the particles of `new` (their positions, velocities, masses, densities, pressures,
+    /// kinds, materials and bodies) to the run, and has every module give them its state: fluid
+    /// ρ0 and μ, DEM radius, inertia and law (a grain's sphere mass), thermal enthalpy — their
+    /// body's initial state, or `temperature` [K] for all of them. Their enthalpy is counted as
+    /// advected in ([`Simulation::appended_enthalpy`]). Returns their indices.
+    pub fn append(
+        &mut self,
+        new: &Particles<D>,
+        temperature: Option<f64>,
+    ) -> std::ops::Range<usize> {
+        let from = self.particles.len();
+        for i in 0..new.len() {
+            self.particles.push(
+                new.x[i],
+                new.v[i],
+                new.mass[i],
+                new.rho[i],
+                new.kind[i],
+                new.material[i],
+                new.body[i],
+            );
+            if let Some(p) = self.particles.p.last_mut() {
+                *p = new.p[i];
+            }
+        }
+        let setup = self.scene.setup();
+        if let Some(fluid) = &self.fluid {
+            fluid.grow(&setup, &mut self.particles);
+        }
+        if let (Some(dem), Some(spec)) = (&mut self.dem, &self.scene.dem) {
+            dem.grow(spec, &setup, &mut self.particles);
+        }
+        if let Some(thermal) = &self.thermal {
+            self.appended_enthalpy += thermal.grow(&setup, &mut self.particles, temperature);
+        }
+        self.appended += new.len();
+        debug_assert!(
+            self.particles.columns_agree(),
+            "a module column was not grown"
+        );
+        from..self.particles.len()
     }
 
     /// Moves the driven particles by their prescribed velocity over a step of `dt`.

@@ -33,6 +33,12 @@ pub struct StepRecord {
     /// With `time.start_after_melted`: whether motion is still held after this step.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motion_held: Option<bool>,
+    /// Particles appended so far ([`crate::sim::Simulation::append`]; only once there are some).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub appended_particles: Option<usize>,
+    /// Their enthalpy when appended, advected into the run [J].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub appended_enthalpy: Option<f64>,
     /// Lone fluid particles taken out of the run so far (only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub removed_particles: Option<usize>,

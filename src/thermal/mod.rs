@@ -113,6 +113,43 @@ pub struct Thermal<const D: usize> {
     dx: f64,
 }
 
+/// The thermal state particle `a` starts with, if its material has thermal properties: reservoir
+/// flag, volume source, enthalpy and temperature — from its body's `[[thermal.bodies]]` entry, or
+/// at `temperature` (fully liquid at T_m; then neither a reservoir nor heated) when given.
+fn initial_state<const D: usize>(
+    spec: &ThermalSpec,
+    phases: &[Option<Phase>],
+    setup: &Setup,
+    parts: &Particles<D>,
+    a: usize,
+    temperature: Option<f64>,
+) -> Option<(bool, f64, f64, f64)> {
+    let phase = phases[parts.material[a] as usize].as_ref()?;
+    let body = &setup.bodies[parts.body[a] as usize];
+    let tb = spec.bodies.iter().find(|b| b.body == body.name);
+    let (t0, fl) = match temperature {
+        Some(t) => (t, 1.0),
+        None => (
+            tb.and_then(|b| b.initial)
+                .unwrap_or(spec.initial.unwrap_or(spec.ambient)),
+            tb.map(|b| b.liquid_fraction).unwrap_or(0.0),
+        ),
+    };
+    let h = phase.enthalpy(t0, fl);
+    // A particle given its own temperature (an emitted droplet) is neither a reservoir nor heated.
+    let own = temperature.is_some();
+    Some((
+        !own && tb.is_some_and(|b| b.fixed),
+        if own {
+            0.0
+        } else {
+            tb.map(|b| b.power).unwrap_or(0.0)
+        },
+        h,
+        phase.temperature(h),
+    ))
+}
+
 /// The nonlinear residuals R_a of one iterate, the heat rates (total, across the boundaries), the
 /// largest residual as a temperature [K], and the conductivities of that iterate.
 type Residual = (Vec<f64>, Vec<(f64, f64)>, f64, Vec<f64>);
@@ -138,25 +175,16 @@ impl<const D: usize> Thermal<D> {
             .map(|m| spec.material(setup.materials, m).map(|t| t.phase()))
             .collect();
         let n = parts.len();
-        let default_t = spec.initial.unwrap_or(spec.ambient);
         let mut active = vec![false; n];
         let mut fixed = vec![false; n];
         let mut power = vec![0.0; n];
         let mut h = vec![f64::NAN; n];
         let mut temperature = vec![f64::NAN; n];
         for a in 0..n {
-            let Some(phase) = &phases[parts.material[a] as usize] else {
-                continue;
-            };
-            let body = &setup.bodies[parts.body[a] as usize];
-            let tb = spec.bodies.iter().find(|b| b.body == body.name);
-            let t0 = tb.and_then(|b| b.initial).unwrap_or(default_t);
-            let fl = tb.map(|b| b.liquid_fraction).unwrap_or(0.0);
-            active[a] = true;
-            fixed[a] = tb.is_some_and(|b| b.fixed);
-            power[a] = tb.map(|b| b.power).unwrap_or(0.0);
-            h[a] = phase.enthalpy(t0, fl);
-            temperature[a] = phase.temperature(h[a]);
+            if let Some(state) = initial_state(&spec, &phases, setup, parts, a, None) {
+                active[a] = true;
+                (fixed[a], power[a], h[a], temperature[a]) = state;
+            }
         }
         let body_of = |name: &str| {
             setup
@@ -228,6 +256,30 @@ impl<const D: usize> Thermal<D> {
             dx: setup.dx,
             pair_paths: None,
         }
+    }
+
+    /// Gives particles appended since the last call their thermal state
+    /// ([`crate::sim::Simulation::append`]): their body's, or `temperature` [K] for all of them
+    /// (a droplet emitted at 2500 K). Returns the enthalpy they bring, Σ m h [J (per metre in
+    /// 2-D)], which enters the run's energy account as advected in.
+    pub fn grow(&self, setup: &Setup, parts: &mut Particles<D>, temperature: Option<f64>) -> f64 {
+        let from = parts.thermal.active.len();
+        let mut brought = 0.0;
+        for a in from..parts.len() {
+            let state = initial_state(&self.spec, &self.phases, setup, parts, a, temperature);
+            let th = &mut parts.thermal;
+            th.active.push(state.is_some());
+            let (fixed, power, h, t) = state.unwrap_or((false, 0.0, f64::NAN, f64::NAN));
+            th.fixed.push(fixed);
+            th.power.push(power);
+            th.enthalpy.push(h);
+            th.temperature.push(t);
+            th.molten_once.push(false);
+            if state.is_some() {
+                brought += parts.mass[a] * h;
+            }
+        }
+        brought
     }
 
     /// Lets `paths` set the conduction of the pairs it claims ([`PairPaths`]).
@@ -474,10 +526,12 @@ impl<const D: usize> Thermal<D> {
         }
         let converged = residual_t <= self.spec.nonlinear_tolerance;
         // Energy balance: ΔE against the heat across the boundaries and from sources.
-        let mut stored = 0.0;
+        let (mut stored, mut moved) = (0.0, 0.0);
         let mut heat = Heat::default();
         for &a in &unknowns {
-            stored += parts.mass[a] * (h[a] - h_old[a]);
+            let change = parts.mass[a] * (h[a] - h_old[a]);
+            stored += change;
+            moved += change.abs();
             let q = dt * (theta * new_rate[a].1 + (1.0 - theta) * old_rate[a].1);
             if q >= 0.0 {
                 heat.gained += q;
@@ -486,7 +540,13 @@ impl<const D: usize> Thermal<D> {
             }
         }
         let net = heat.gained - heat.lost;
-        let scale = stored.abs().max(net.abs()).max(f64::MIN_POSITIVE);
+        // Relative to the heat moved as well: a body that only redistributes its heat has
+        // ΔE = Q = 0 but for round-off, which would otherwise read as a 100 % imbalance.
+        let scale = stored
+            .abs()
+            .max(net.abs())
+            .max(0.5 * moved)
+            .max(f64::MIN_POSITIVE);
         let imbalance = (stored - net) / scale;
         parts.thermal.enthalpy = h;
         parts.thermal.temperature = t;

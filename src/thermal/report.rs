@@ -20,7 +20,8 @@ pub struct ThermalReport {
     pub thermal_reused_symbolic: bool,
     pub thermal_reused_factor: bool,
     /// Heat gained and lost across the boundaries, the change of stored enthalpy [J (per metre in
-    /// 2-D)] and the energy balance (stored − net) / scale.
+    /// 2-D)] and the energy balance (stored − net) / scale, the scale the largest of |stored|,
+    /// |net| and half the heat moved between particles Σ |m Δh| / 2.
     pub thermal_heat_in: f64,
     pub thermal_heat_out: f64,
     pub thermal_stored_change: f64,
