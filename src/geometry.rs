@@ -54,7 +54,7 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                 .collect(),
         };
         for (x, v_frame) in sites {
-            if body.exclude.iter().any(|e| contains(e, &x, scene.dx)) {
+            if body.exclude.iter().any(|e| e.contains(&x, scene.dx)) {
                 continue;
             }
             if !dom.contains(&x) {
@@ -277,7 +277,7 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
             radius,
             length,
         } => {
-            let a = unit::<D>(axis);
+            let a = crate::setup::unit::<D>(axis);
             // Half a spacing along a coordinate axis, so that n Δx of length hold n layers.
             let shift: [f64; D] =
                 std::array::from_fn(|k| if a[k].abs() > 1.0 - 1e-12 { 0.5 } else { 0.0 });
@@ -291,7 +291,7 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
             });
             for_each_index(&span, &lo, |idx| {
                 let x = shifted_site(base, idx, &shift, dx);
-                if contains(shape, &x, dx) {
+                if shape.contains(&x, dx) {
                     out.push(x);
                 }
             });
@@ -311,7 +311,7 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
             let span: [isize; D] = std::array::from_fn(|k| 2 * (-lo[k]) + 1);
             for_each_index(&span, &lo, |idx| {
                 let x = shifted_site(centre, idx, &shift, dx);
-                if contains(shape, &x, dx) {
+                if shape.contains(&x, dx) {
                     out.push(x);
                 }
             });
@@ -348,73 +348,6 @@ fn shifted_site<const D: usize>(
     dx: f64,
 ) -> Vector<D> {
     Vector::<D>::from_fn(|k, _| origin[k] + (idx[k] as f64 + shift[k]) * dx)
-}
-
-/// `v` normalised (a validated shape's axis is not zero).
-fn unit<const D: usize>(v: &[f64]) -> Vector<D> {
-    let a = Vector::<D>::from_fn(|k, _| v[k]);
-    a / a.norm()
-}
-
-/// Relative slack of the inside tests, so that sites on a shape's boundary count as inside
-/// whatever the round-off.
-const BOUNDARY_SLACK: f64 = 1e-9;
-
-/// True if `x` lies in the closed volume of `shape` (boundary included) on a lattice of spacing
-/// `dx` (a container's walls are `layers` spacings thick). A frame has no volume: false.
-pub fn contains<const D: usize>(shape: &Shape, x: &Vector<D>, dx: f64) -> bool {
-    let eps = BOUNDARY_SLACK;
-    let in_box = |min: &[f64], max: &[f64], pad_lo: f64, pad_hi: &dyn Fn(usize) -> f64| {
-        (0..D).all(|k| {
-            let tol = eps * (max[k] - min[k] + pad_lo + pad_hi(k));
-            x[k] >= min[k] - pad_lo - tol && x[k] <= max[k] + pad_hi(k) + tol
-        })
-    };
-    match shape {
-        Shape::Box { min, max } => in_box(min, max, 0.0, &|_| 0.0),
-        Shape::Container {
-            min,
-            max,
-            layers,
-            open_top,
-        } => {
-            let pad = *layers as f64 * dx;
-            let top = |k: usize| if *open_top && k == D - 1 { 0.0 } else { pad };
-            let inner = (0..D).all(|k| x[k] > min[k] && x[k] < max[k]);
-            in_box(min, max, pad, &top) && !inner
-        }
-        Shape::Ball { centre, radius } => {
-            let c = Vector::<D>::from_fn(|k, _| centre[k]);
-            (x - c).norm() <= radius * (1.0 + eps)
-        }
-        Shape::Cylinder {
-            base,
-            axis,
-            radius,
-            length,
-        } => {
-            let a = unit::<D>(axis);
-            let r = x - Vector::<D>::from_fn(|k, _| base[k]);
-            let t = r.dot(&a);
-            let perp = (r - a * t).norm();
-            t >= -eps * length && t <= length * (1.0 + eps) && perp <= radius * (1.0 + eps)
-        }
-        Shape::HalfEllipsoid {
-            centre,
-            semi_axes,
-            up,
-        } => {
-            let Some(face) = Face::parse(up, D) else {
-                return false;
-            };
-            let s: f64 = (0..D)
-                .map(|k| ((x[k] - centre[k]) / semi_axes[k]).powi(2))
-                .sum();
-            let side = face.side as f64 * (x[face.axis] - centre[face.axis]);
-            s <= 1.0 + eps && side >= -eps * semi_axes[face.axis]
-        }
-        Shape::Frame { .. } => false,
-    }
 }
 
 /// Calls `f` for every index `lo + i` with `0 ≤ i < span`, last axis slowest (rows of x first).

@@ -60,6 +60,10 @@ pub struct Scene {
     /// Uniform body forces on named bodies ([`crate::models::BodyForce`]).
     #[serde(default)]
     pub body_forces: Vec<crate::models::BodyForceSpec>,
+    /// Regions that models act in, each possibly riding with a driven body
+    /// ([`crate::models::RegionSpec`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<crate::models::RegionSpec>,
     /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplets: Option<crate::models::DropletSpec>,
@@ -449,6 +453,17 @@ impl Scene {
                     ));
                 }
                 self.validate_shape(&k, e)?;
+            }
+        }
+        for (i, r) in self.regions.iter().enumerate() {
+            r.validate(i, &self.bodies)?;
+            self.validate_shape(&format!("regions[{i}].shape"), &r.shape)?;
+            if self.regions[..i].iter().any(|o| o.name == r.name) {
+                return Err(SceneError::invalid(
+                    format!("regions[{i}].name"),
+                    &r.name,
+                    "region names must be unique",
+                ));
             }
         }
         if let Some(d) = &self.droplets {

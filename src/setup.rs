@@ -3,7 +3,7 @@
 //! The scene ([`crate::scene`]) builds on this and on the modules' tables; the modules build on
 //! this alone, so the arrows run one way.
 
-use crate::particles::Kind;
+use crate::particles::{Kind, Vector};
 use serde::{Deserialize, Serialize};
 
 /// Errors in a scene: reading, parsing, or a value out of range.
@@ -148,12 +148,12 @@ pub struct Motion {
 
 /// Per body, the surface velocity of its motion (zero for bodies without one), indexed like the
 /// scene's bodies: what a contact or the viscosity adds to a driven particle's velocity.
-pub fn surface_velocities<const D: usize>(bodies: &[Body]) -> Vec<crate::particles::Vector<D>> {
+pub fn surface_velocities<const D: usize>(bodies: &[Body]) -> Vec<Vector<D>> {
     bodies
         .iter()
         .map(|b| {
             let s = b.motion.as_ref().and_then(|m| m.surface_velocity.as_ref());
-            crate::particles::Vector::<D>::from_fn(|k, _| s.map_or(0.0, |s| s[k]))
+            Vector::<D>::from_fn(|k, _| s.map_or(0.0, |s| s[k]))
         })
         .collect()
 }
@@ -238,6 +238,75 @@ pub enum Shape {
         #[serde(default)]
         time: Option<f64>,
     },
+}
+
+/// `v` normalised (a validated shape's axis is not zero).
+pub fn unit<const D: usize>(v: &[f64]) -> Vector<D> {
+    let a = Vector::<D>::from_fn(|k, _| v[k]);
+    a / a.norm()
+}
+
+/// Relative slack of the inside tests, so that sites on a shape's boundary count as inside
+/// whatever the round-off.
+const BOUNDARY_SLACK: f64 = 1e-9;
+
+impl Shape {
+    /// True if `x` lies in the closed volume of `shape` (boundary included) on a lattice of spacing
+    /// `dx` (a container's walls are `layers` spacings thick). A frame has no volume: false.
+    pub fn contains<const D: usize>(&self, x: &Vector<D>, dx: f64) -> bool {
+        let eps = BOUNDARY_SLACK;
+        let in_box = |min: &[f64], max: &[f64], pad_lo: f64, pad_hi: &dyn Fn(usize) -> f64| {
+            (0..D).all(|k| {
+                let tol = eps * (max[k] - min[k] + pad_lo + pad_hi(k));
+                x[k] >= min[k] - pad_lo - tol && x[k] <= max[k] + pad_hi(k) + tol
+            })
+        };
+        match self {
+            Shape::Box { min, max } => in_box(min, max, 0.0, &|_| 0.0),
+            Shape::Container {
+                min,
+                max,
+                layers,
+                open_top,
+            } => {
+                let pad = *layers as f64 * dx;
+                let top = |k: usize| if *open_top && k == D - 1 { 0.0 } else { pad };
+                let inner = (0..D).all(|k| x[k] > min[k] && x[k] < max[k]);
+                in_box(min, max, pad, &top) && !inner
+            }
+            Shape::Ball { centre, radius } => {
+                let c = Vector::<D>::from_fn(|k, _| centre[k]);
+                (x - c).norm() <= radius * (1.0 + eps)
+            }
+            Shape::Cylinder {
+                base,
+                axis,
+                radius,
+                length,
+            } => {
+                let a = unit::<D>(axis);
+                let r = x - Vector::<D>::from_fn(|k, _| base[k]);
+                let t = r.dot(&a);
+                let perp = (r - a * t).norm();
+                t >= -eps * length && t <= length * (1.0 + eps) && perp <= radius * (1.0 + eps)
+            }
+            Shape::HalfEllipsoid {
+                centre,
+                semi_axes,
+                up,
+            } => {
+                let Some(face) = Face::parse(up, D) else {
+                    return false;
+                };
+                let s: f64 = (0..D)
+                    .map(|k| ((x[k] - centre[k]) / semi_axes[k]).powi(2))
+                    .sum();
+                let side = face.side as f64 * (x[face.axis] - centre[face.axis]);
+                s <= 1.0 + eps && side >= -eps * semi_axes[face.axis]
+            }
+            Shape::Frame { .. } => false,
+        }
+    }
 }
 
 /// A face: axis and side (−1 lower, +1 upper).

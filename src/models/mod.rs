@@ -1,5 +1,5 @@
 //! Body forces and sources: models that add loads to particles each step, and the droplet
-//! emitter that adds particles.
+//! emitter that adds particles, and the regions those models act in.
 //!
 //! Every step [`Loads`] starts at zero; couplings (the DEM drag reaction) and models
 //! ([`BodyForce`]) add to it, and each pressure scheme's predictor reads the sum. Loads add, never
@@ -7,9 +7,11 @@
 
 mod body_force;
 mod droplets;
+mod regions;
 
 pub use body_force::{BodyForce, BodyForceSpec};
 pub use droplets::{DropletSpec, Emitter};
+pub use regions::{Region, RegionSpec, touching_isotherm};
 
 use crate::particles::Vector;
 

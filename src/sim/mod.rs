@@ -121,6 +121,8 @@ pub struct Simulation<const D: usize> {
     pub motion_started: Option<f64>,
     /// The scene's droplet emitter.
     pub emitter: Option<crate::models::Emitter>,
+    /// The scene's regions.
+    pub regions: Vec<crate::models::Region<D>>,
     /// Particles appended during the run ([`Simulation::append`]).
     pub appended: usize,
     /// Their enthalpy Σ m h when appended [J (per metre in 2-D)]: heat advected into the run.
@@ -184,6 +186,11 @@ impl<const D: usize> Simulation<D> {
             }));
         }
         let scene_start = scene.time.start_after_melted;
+        let regions = scene
+            .regions
+            .iter()
+            .map(|r| crate::models::Region::new(r, &scene.bodies))
+            .collect();
         let droplet_emitter = scene
             .droplets
             .as_ref()
@@ -210,6 +217,7 @@ impl<const D: usize> Simulation<D> {
             appended: 0,
             appended_enthalpy: 0.0,
             emitter: droplet_emitter,
+            regions,
         })
     }
 
@@ -389,6 +397,17 @@ impl<const D: usize> Simulation<D> {
             let droplet = emitter.detach(&mut self.particles, self.scene.dx);
             let temperature = emitter.temperature();
             self.append(&droplet, Some(temperature));
+        }
+        for region in &self.regions {
+            let offset = region.offset(self.motion_started.map_or(0.0, |s| self.t - s));
+            let dx = self.scene.dx;
+            let name = &region.name;
+            let inside = region.inside(&self.particles, &offset, dx).len();
+            let shell = region.shell(&self.particles, &offset, dx, dx).len();
+            record
+                .regions
+                .insert(format!("region_{name}_inside"), inside);
+            record.regions.insert(format!("region_{name}_shell"), shell);
         }
         if self.appended > 0 {
             record.appended_particles = Some(self.appended);

@@ -33,6 +33,10 @@ pub struct StepRecord {
     /// With `time.start_after_melted`: whether motion is still held after this step.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motion_held: Option<bool>,
+    /// Per region, the particles inside it and on its one-spacing surface shell at the end of
+    /// the step (`region_<name>_inside`, `region_<name>_shell`).
+    #[serde(flatten)]
+    pub regions: std::collections::BTreeMap<String, usize>,
     /// Particles appended so far ([`crate::sim::Simulation::append`]; only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub appended_particles: Option<usize>,

@@ -1,0 +1,191 @@
+//! Regions of a scene and the particle selectors over them (issue 15, G5): a shape that may ride
+//! with a driven body (the arc space of Komen et al. 2018, Eq. 7, moving with the wire), the
+//! particles inside it, those on its surface shell, and those touching an isotherm. Heat sources
+//! and the arc pressure act on these sets; every step the diagnostics carry their counts.
+
+use crate::neighbours::{Domain, NeighbourList};
+use crate::particles::{Kind, Particles, Vector};
+use crate::setup::{Body, SceneError, Shape};
+use serde::{Deserialize, Serialize};
+
+/// A `[[regions]]` entry.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    /// Name (diagnostics keys `region_<name>_inside`, `region_<name>_shell`).
+    pub name: String,
+    /// Where it is at the start: a box, ball, cylinder or half-ellipsoid.
+    pub shape: Shape,
+    /// A driven body it moves with once motion has started (its `motion.velocity`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rides_with: Option<String>,
+}
+
+impl RegionSpec {
+    /// Checks the name, the shape kind and the carrier (`validate_shape` checks the shape's
+    /// values); `i` is the entry's index.
+    pub fn validate(&self, i: usize, bodies: &[Body]) -> Result<(), SceneError> {
+        let key = |s: &str| format!("regions[{i}].{s}");
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            return Err(SceneError::invalid(
+                key("name"),
+                &self.name,
+                "must be a non-empty name of letters, digits and _",
+            ));
+        }
+        if matches!(self.shape, Shape::Container { .. } | Shape::Frame { .. }) {
+            return Err(SceneError::invalid(
+                key("shape.type"),
+                "container or frame",
+                "a region is a box, ball, cylinder or half_ellipsoid",
+            ));
+        }
+        if let Some(carrier) = &self.rides_with {
+            match bodies.iter().find(|b| &b.name == carrier) {
+                Some(b) if b.kind == Kind::Driven => {}
+                _ => {
+                    return Err(SceneError::invalid(
+                        key("rides_with"),
+                        carrier,
+                        "must name a body of kind `driven`",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A region during a run: its shape at the start and its velocity.
+#[derive(Debug, Clone)]
+pub struct Region<const D: usize> {
+    /// The entry's name.
+    pub name: String,
+    shape: Shape,
+    velocity: Vector<D>,
+}
+
+impl<const D: usize> Region<D> {
+    /// The region of a validated entry.
+    pub fn new(spec: &RegionSpec, bodies: &[Body]) -> Self {
+        let velocity = spec
+            .rides_with
+            .as_ref()
+            .and_then(|c| bodies.iter().find(|b| &b.name == c))
+            .and_then(|b| b.motion.as_ref())
+            .map_or(Vector::<D>::zeros(), |m| {
+                Vector::<D>::from_fn(|k, _| m.velocity[k])
+            });
+        Region {
+            name: spec.name.clone(),
+            shape: spec.shape.clone(),
+            velocity,
+        }
+    }
+
+    /// Its displacement after `moving` seconds of motion [m].
+    pub fn offset(&self, moving: f64) -> Vector<D> {
+        self.velocity * moving
+    }
+
+    /// The indices of the particles inside the region displaced by `offset`.
+    pub fn inside(&self, parts: &Particles<D>, offset: &Vector<D>, dx: f64) -> Vec<usize> {
+        (0..parts.len())
+            .filter(|&i| {
+                parts.kind[i] != Kind::Removed && self.shape.contains(&(parts.x[i] - offset), dx)
+            })
+            .collect()
+    }
+
+    /// The indices of the particles on the region's surface shell of thickness `thickness`:
+    /// outside the region and inside it grown by `thickness` (semi-axes, radius, box faces; a
+    /// half-ellipsoid keeps its flat face, a cylinder grows at its ends too).
+    pub fn shell(
+        &self,
+        parts: &Particles<D>,
+        offset: &Vector<D>,
+        thickness: f64,
+        dx: f64,
+    ) -> Vec<usize> {
+        let grown = grow(&self.shape, thickness);
+        (0..parts.len())
+            .filter(|&i| {
+                let x = parts.x[i] - offset;
+                parts.kind[i] != Kind::Removed
+                    && grown.contains(&x, dx)
+                    && !self.shape.contains(&x, dx)
+            })
+            .collect()
+    }
+}
+
+/// `shape` grown outward by `d`.
+fn grow(shape: &Shape, d: f64) -> Shape {
+    match shape {
+        Shape::Box { min, max } => Shape::Box {
+            min: min.iter().map(|v| v - d).collect(),
+            max: max.iter().map(|v| v + d).collect(),
+        },
+        Shape::Ball { centre, radius } => Shape::Ball {
+            centre: centre.clone(),
+            radius: radius + d,
+        },
+        Shape::Cylinder {
+            base,
+            axis,
+            radius,
+            length,
+        } => {
+            let norm = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+            Shape::Cylinder {
+                base: base
+                    .iter()
+                    .zip(axis)
+                    .map(|(b, a)| b - d * a / norm)
+                    .collect(),
+                axis: axis.clone(),
+                radius: radius + d,
+                length: length + 2.0 * d,
+            }
+        }
+        Shape::HalfEllipsoid {
+            centre,
+            semi_axes,
+            up,
+        } => Shape::HalfEllipsoid {
+            centre: centre.clone(),
+            semi_axes: semi_axes.iter().map(|l| l + d).collect(),
+            up: up.clone(),
+        },
+        other => other.clone(),
+    }
+}
+
+/// The thermal particles below `t_b` [K] with a thermal neighbour at or above it within `reach`
+/// (Komen et al. 2017, Eq. 4: the particles touching the 2500 K isotherm take the arc radiation).
+/// `list` must hold neighbours to at least `reach`.
+pub fn touching_isotherm<const D: usize>(
+    parts: &Particles<D>,
+    list: &NeighbourList,
+    domain: &Domain<D>,
+    t_b: f64,
+    reach: f64,
+) -> Vec<usize> {
+    let th = &parts.thermal;
+    let hot = |i: usize| th.active[i] && th.temperature[i] >= t_b;
+    (0..parts.len())
+        .filter(|&a| {
+            th.active.get(a).copied().unwrap_or(false)
+                && th.temperature[a] < t_b
+                && list.of(a).iter().any(|&b| {
+                    let b = b as usize;
+                    hot(b) && domain.displacement(&parts.x[a], &parts.x[b]).norm() <= reach
+                })
+        })
+        .collect()
+}
