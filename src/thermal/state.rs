@@ -1,0 +1,109 @@
+//! Per-particle thermal state that changes outside the heat equation: the state particles start
+//! with (at set-up and when appended) and the kind changes of melting and solidification.
+
+use super::{Phase, Thermal, ThermalSpec};
+use crate::particles::{Kind, Particles, Vector};
+use crate::setup::Setup;
+
+/// The thermal state particle `a` starts with, if its material has thermal properties: reservoir
+/// flag, volume source, enthalpy and temperature — from its body's `[[thermal.bodies]]` entry, or
+/// at `temperature` (fully liquid at T_m; then neither a reservoir nor heated) when given.
+pub(super) fn initial_state<const D: usize>(
+    spec: &ThermalSpec,
+    phases: &[Option<Phase>],
+    setup: &Setup,
+    parts: &Particles<D>,
+    a: usize,
+    temperature: Option<f64>,
+) -> Option<(bool, f64, f64, f64)> {
+    let phase = phases[parts.material[a] as usize].as_ref()?;
+    let body = &setup.bodies[parts.body[a] as usize];
+    let tb = spec.bodies.iter().find(|b| b.body == body.name);
+    let (t0, fl) = match temperature {
+        Some(t) => (t, 1.0),
+        None => (
+            tb.and_then(|b| b.initial)
+                .unwrap_or(spec.initial.unwrap_or(spec.ambient)),
+            tb.map(|b| b.liquid_fraction).unwrap_or(0.0),
+        ),
+    };
+    let h = phase.enthalpy(t0, fl);
+    // A particle given its own temperature (an emitted droplet) is neither a reservoir nor heated.
+    let own = temperature.is_some();
+    Some((
+        !own && tb.is_some_and(|b| b.fixed),
+        if own {
+            0.0
+        } else {
+            tb.map(|b| b.power).unwrap_or(0.0)
+        },
+        h,
+        phase.temperature(h),
+    ))
+}
+
+impl<const D: usize> Thermal<D> {
+    /// Gives particles appended since the last call their thermal state
+    /// ([`crate::sim::Simulation::append`]): their body's, or `temperature` [K] for all of them
+    /// (a droplet emitted at 2500 K). Returns the enthalpy they bring, Σ m h [J (per metre in
+    /// 2-D)], which enters the run's energy account as advected in.
+    pub fn grow(&self, setup: &Setup, parts: &mut Particles<D>, temperature: Option<f64>) -> f64 {
+        let from = parts.thermal.active.len();
+        let mut brought = 0.0;
+        for a in from..parts.len() {
+            let state = initial_state(&self.spec, &self.phases, setup, parts, a, temperature);
+            let th = &mut parts.thermal;
+            th.active.push(state.is_some());
+            let (fixed, power, h, t) = state.unwrap_or((false, 0.0, f64::NAN, f64::NAN));
+            th.fixed.push(fixed);
+            th.power.push(power);
+            th.enthalpy.push(h);
+            th.temperature.push(t);
+            th.molten_once.push(false);
+            if state.is_some() {
+                brought += parts.mass[a] * h;
+            }
+        }
+        brought
+    }
+
+    /// Marks the fully molten particles, and where their material melts to fluid changes kinds:
+    /// solid or grain (flux) → fluid (molten slag) at f_l = 1, fluid → the material's
+    /// `solidifies_to` at f_l = 0 (a solid at rest: re-solidified slag; or a grain again).
+    pub(super) fn update_kinds(&mut self, parts: &mut Particles<D>) -> (usize, usize) {
+        let (mut melted, mut solidified) = (0, 0);
+        for a in 0..parts.len() {
+            if !parts.thermal.active[a] || parts.thermal.fixed[a] {
+                continue;
+            }
+            let ph = self.phase(parts, a);
+            if ph.melting_point.is_none() {
+                continue;
+            }
+            let fl = ph.liquid_fraction(parts.thermal.enthalpy[a]);
+            if fl >= 1.0 {
+                parts.thermal.molten_once[a] = true;
+            }
+            let material = parts.material[a] as usize;
+            if !self.melts_to_fluid[material] {
+                continue;
+            }
+            match parts.kind[a] {
+                Kind::Solid | Kind::Grain if fl >= 1.0 => {
+                    parts.kind[a] = Kind::Fluid;
+                    melted += 1;
+                }
+                Kind::Fluid if fl <= 0.0 => {
+                    let kind = self.solidifies_to[material];
+                    parts.kind[a] = kind;
+                    if kind == Kind::Solid {
+                        parts.v[a] = Vector::<D>::zeros();
+                    }
+                    solidified += 1;
+                }
+                _ => {}
+            }
+        }
+        (melted, solidified)
+    }
+}
