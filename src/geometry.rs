@@ -32,19 +32,18 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
         let mass = rho0 * scene.dx.powi(D as i32);
         // A driven body starts at its prescribed velocity, unless a start trigger holds it.
         let held = scene.time.start_after_melted.is_some();
-        let v0 = body
-            .velocity
-            .as_ref()
-            .or(body.motion.as_ref().filter(|_| !held).map(|m| &m.velocity))
-            .map(|v| Vector::<D>::from_fn(|k, _| v[k]))
-            .unwrap_or_else(Vector::<D>::zeros);
+        let v0 = match (&body.velocity, &body.motion) {
+            (Some(v), _) => Vector::<D>::from_fn(|k, _| v[k]),
+            (None, Some(m)) if !held => m.velocity_vector::<D>(),
+            _ => Vector::<D>::zeros(),
+        };
         let before = parts.len();
         let sites: Vec<(Vector<D>, Option<Vector<D>>)> = match &body.shape {
             Shape::Frame {
                 file,
                 body: name,
                 time,
-            } => frame_body::<D>(bi, file, name, *time)?
+            } => frame_body::<D>(bi, file, name, *time, scene.dx)?
                 .into_iter()
                 .map(|(x, v)| (x, Some(v)))
                 .collect(),
@@ -72,7 +71,11 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
             }
             parts.push(
                 x,
-                v_frame.unwrap_or(v0),
+                // A driven body moves by its motion whatever velocity a frame recorded.
+                match v_frame {
+                    Some(v) if body.kind != Kind::Driven => v,
+                    _ => v0,
+                },
                 mass,
                 rho0,
                 body.kind,
@@ -86,7 +89,7 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                 parts.p[i] = p;
             }
         }
-        if parts.len() == before {
+        if parts.len() == before && !matches!(body.shape, Shape::Empty {}) {
             return Err(SceneError::invalid(
                 format!("bodies[{bi}].shape"),
                 &body.name,
@@ -102,12 +105,15 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
 }
 
 /// Positions and velocities of the particles of body `name` in a frame of the run file `file`: the
-/// last frame at or before `time` (the last frame if `None`). Values are copied bit for bit.
+/// last frame at or before `time` (the last frame if `None`), leaving out particles taken out of
+/// that run. Values are copied bit for bit. The run must have this scene's dimension and spacing
+/// `dx` (masses and contact radii follow from it).
 fn frame_body<const D: usize>(
     bi: usize,
     file: &str,
     name: &str,
     time: Option<f64>,
+    dx: f64,
 ) -> Result<Vec<(Vector<D>, Vector<D>)>, SceneError> {
     let key = format!("bodies[{bi}].shape");
     let bad = |what: String| SceneError::invalid(format!("{key}.file"), file, what);
@@ -122,6 +128,12 @@ fn frame_body<const D: usize>(
         return Err(bad(format!(
             "the run is {}-D, this scene {D}-D",
             earlier.dim
+        )));
+    }
+    if earlier.dx != dx {
+        return Err(bad(format!(
+            "the run has dx = {}, this scene dx = {dx}: a body keeps its spacing",
+            earlier.dx
         )));
     }
     let Some(index) = earlier.bodies.iter().position(|b| b.name == name) else {
@@ -155,8 +167,9 @@ fn frame_body<const D: usize>(
     let pos = [field("x")?, field("y")?, field("z")?];
     let vel = [field("vx")?, field("vy")?, field("vz")?];
     let body = field("body")?;
+    let kind = field("kind")?;
     Ok((0..frame.len())
-        .filter(|&i| body.get(i) as usize == index)
+        .filter(|&i| body.get(i) as usize == index && kind.get(i) as u8 != Kind::Removed as u8)
         .map(|i| {
             (
                 Vector::<D>::from_fn(|k, _| pos[k].get(i)),
@@ -316,8 +329,8 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
                 }
             });
         }
-        // Not a lattice: `build` reads the frame's particles.
-        Shape::Frame { .. } => {}
+        // Not a lattice: `build` reads the frame's particles; an empty body has none.
+        Shape::Frame { .. } | Shape::Empty {} => {}
         Shape::Ball { centre, radius } => {
             let nr = (radius / dx).ceil() as isize + 1;
             let span = [2 * nr; D];

@@ -75,7 +75,7 @@ pub struct FluidColumns {
 /// The DEM's per-particle state (empty without `[dem]`).
 #[derive(Debug, Clone, Default)]
 pub struct DemColumns {
-    /// Contact radius [m]: d/2 for grains, Δx/2 for walls and solids, 0 for the rest.
+    /// Contact radius [m]: d/2 for grains, Δx/2 for walls, solids and driven bodies, 0 for the rest.
     pub radius: Vec<f64>,
     /// Moment of inertia of a grain [kg m²].
     pub inertia: Vec<f64>,

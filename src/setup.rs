@@ -146,6 +146,13 @@ pub struct Motion {
     pub surface_velocity: Option<Vec<f64>>,
 }
 
+impl Motion {
+    /// The velocity as a `D`-vector.
+    pub fn velocity_vector<const D: usize>(&self) -> Vector<D> {
+        Vector::<D>::from_fn(|k, _| self.velocity[k])
+    }
+}
+
 /// Per body, the surface velocity of its motion (zero for bodies without one), indexed like the
 /// scene's bodies: what a contact or the viscosity adds to a driven particle's velocity.
 pub fn surface_velocities<const D: usize>(bodies: &[Body]) -> Vec<Vector<D>> {
@@ -227,6 +234,9 @@ pub enum Shape {
         /// The side kept: `x+`, `x-`, `y+`, `y-`, `z+`, `z-`.
         up: String,
     },
+    /// No particles at the start: a body that particles join during the run (the droplets of a
+    /// `[droplets]` emitter).
+    Empty {},
     /// The particles of one body in a frame of an earlier run file, positions and velocities bit
     /// for bit (a settled powder bed to start a welding run from).
     Frame {
@@ -251,8 +261,9 @@ pub fn unit<const D: usize>(v: &[f64]) -> Vector<D> {
 const BOUNDARY_SLACK: f64 = 1e-9;
 
 impl Shape {
-    /// True if `x` lies in the closed volume of `shape` (boundary included) on a lattice of spacing
-    /// `dx` (a container's walls are `layers` spacings thick). A frame has no volume: false.
+    /// True if `x` lies in the closed volume of the shape (boundary included) on a lattice of
+    /// spacing `dx` (a container's walls are `layers` spacings thick). A frame or an empty body has
+    /// no volume: false.
     pub fn contains<const D: usize>(&self, x: &Vector<D>, dx: f64) -> bool {
         let eps = BOUNDARY_SLACK;
         let in_box = |min: &[f64], max: &[f64], pad_lo: f64, pad_hi: &dyn Fn(usize) -> f64| {
@@ -304,7 +315,7 @@ impl Shape {
                 let side = face.side as f64 * (x[face.axis] - centre[face.axis]);
                 s <= 1.0 + eps && side >= -eps * semi_axes[face.axis]
             }
-            Shape::Frame { .. } => false,
+            Shape::Frame { .. } | Shape::Empty {} => false,
         }
     }
 }

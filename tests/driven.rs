@@ -156,6 +156,7 @@ fn couette_flow_against_a_driven_plate_follows_the_series_solution() {
             ],
         );
         let mut sim = Simulation::<2>::new(scene).unwrap();
+        let x0 = sim.particles.x.clone();
         let out = sim.run(&mut Discard, &AtomicBool::new(false)).unwrap();
         assert_eq!(out.status, Status::Completed, "{:?}", out.status);
         let p = &sim.particles;
@@ -172,7 +173,7 @@ fn couette_flow_against_a_driven_plate_follows_the_series_solution() {
         assert!(
             (0..p.len())
                 .filter(|&i| p.body[i] == 2)
-                .all(|i| p.x[i] == sim.particles.x[i]),
+                .all(|i| p.x[i] == x0[i]),
             "the plate moved"
         );
     }
@@ -277,7 +278,7 @@ initial = 300.0
 /// mm, k 100 N/m, the papers' values) for 2 mm; the powder is carved out around the wire to its
 /// corner sites (0.74 mm from the axis) plus the contact reach d/2 + dx/2, 1.3 mm: no grain overlaps a wire particle by more than 5 %
 /// of d at any step (checked from the positions), and grains are pushed aside, not passed through
-/// (none ends inside the wire's swept path below its tip).
+/// (at the end none lies inside the wire's footprint above z = 1 mm).
 #[test]
 fn a_wire_driven_through_a_bed_pushes_the_grains_aside() {
     let text = r#"

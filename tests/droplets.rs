@@ -35,6 +35,11 @@ kind = "driven"
 material = "wire"
 motion = { velocity = [0.0, 0.0, -0.1] }
 shape = { type = "cylinder", base = [0.0, 0.0, 0.008], axis = [0.0, 0.0, 1.0], radius = 0.00075, length = 0.004 }
+[[bodies]]
+name = "droplets"
+kind = "fluid"
+material = "steel"
+shape = { type = "empty" }
 [fluid]
 scheme = "ppe"
 solver = "cholesky"
@@ -57,7 +62,7 @@ period = 0.015
 layers = 3
 speed = 1.5
 temperature = 2500.0
-material = "steel"
+body = "droplets"
 "#;
 
 #[test]
@@ -101,6 +106,10 @@ fn the_wire_sheds_one_droplet_per_period_and_stays_whole() {
         let k = sim.emitter.as_ref().unwrap().emitted;
         let droplets: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
         assert_eq!(droplets.len(), 27 * k, "t = {}", sim.t);
+        assert!(
+            droplets.iter().all(|&i| p.body[i] == 1),
+            "droplets join their own body"
+        );
         assert_eq!(p.len(), wire_count + 27 * k);
         let wire = (0..p.len()).filter(|&i| p.kind[i] == Kind::Driven).count();
         assert_eq!(wire, wire_count);
@@ -161,9 +170,9 @@ fn the_wire_sheds_one_droplet_per_period_and_stays_whole() {
     assert!((sim.appended_enthalpy / (81.0 * m * h) - 1.0).abs() < 1e-12);
 }
 
-/// `Simulation::append` on a scene with every module: the new particles get each module's state
-/// (a grain its sphere mass and radius, a fluid particle its material's ρ0 and μ, thermal particles
-/// their body's temperature), the columns agree, and the run goes on.
+/// `Simulation::append` on a scene with fluid and DEM (cases/dem_settling_3d.toml): the new
+/// particles get each module's state (a grain its sphere mass and radius, a fluid particle its
+/// material's ρ0 and μ) and the columns agree. (The thermal path is the droplet test's.)
 #[test]
 fn append_grows_every_module() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -194,7 +203,6 @@ fn append_grows_every_module() {
             p.body[i],
         );
     }
-    // Shift the copies a little so they are new particles, not twins: an interior spot.
     let range = sim.append(&new, None);
     assert_eq!(range, n..n + 2);
     let p = &sim.particles;

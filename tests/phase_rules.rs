@@ -135,17 +135,25 @@ fn base_metal_holds_at_its_melting_point_and_keeps_its_kind_while_flux_turns_flu
     assert!(flux.iter().all(|&a| sim.particles.thermal.molten_once[a]));
 }
 
-/// A grain dropped onto a 3 × 3 layer of re-solidified slag — former grains that melted and froze
+/// A grain dropped onto a 3 × 3 layer of re-solidified slag — particles that melted and froze
 /// again, so their kind is `solid` (as the thermal step leaves them; set directly here, since the
-/// unit under test is the DEM's partner rule) — comes to rest on it, one diameter above the layer
-/// less the static overlap m g/k (2.6e-8 m here), instead of falling through it.
+/// unit under test is the DEM's partner rule) — comes to rest on it instead of falling through:
+/// within 1 % of d of one diameter above the layer (less the static overlap m g/k = 1.3e-8 m).
+/// Twice: slag that was a grain (contact radius d/2) and slag that was fluid from the start (no
+/// contact radius of its own: it takes Δx/2 like any solid).
 #[test]
 fn a_grain_rests_on_resolidified_slag() {
+    for first_kind in ["grain", "fluid"] {
+        grain_on_slag(first_kind);
+    }
+}
+
+fn grain_on_slag(first_kind: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let base = std::fs::read_to_string(root.join("cases/dem_drop.toml")).unwrap();
     let text = base.replace(
         "name = \"wall\"\nkind = \"wall\"\nmaterial = \"glass\"\nshape = { type = \"box\", min = [0.0, 0.0, 0.0], max = [0.001, 0.001, 0.001] }",
-        "name = \"slag\"\nkind = \"grain\"\nmaterial = \"glass\"\nshape = { type = \"box\", min = [-0.001, -0.001, 0.0], max = [0.002, 0.002, 0.001] }",
+        &format!("name = \"slag\"\nkind = \"{first_kind}\"\nmaterial = \"glass\"\nshape = {{ type = \"box\", min = [-0.001, -0.001, 0.0], max = [0.002, 0.002, 0.001] }}"),
     );
     assert_ne!(text, base);
     let overrides: Vec<String> = [
@@ -225,4 +233,45 @@ fn bad_phase_rules_name_their_key() {
     let unknown = TWO_BLOCKS.replace("melts_to = \"none\"", "melts_to = \"gas\"");
     let err = Scene::parse(&unknown, "unknown", &[]).unwrap_err();
     assert!(err.to_string().contains("melts_to"), "{err}");
+}
+
+/// Σ_b W(|x_b|) over a cubic lattice of spacing `s` around a site, by brute force.
+fn lattice_w_sum(kernel: &isph::kernel::Kernel<3>, s: f64) -> f64 {
+    let n = (kernel.support() / s).ceil() as i64 + 1;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = s * ((i * i + j * j + k * k) as f64).sqrt();
+                sum += kernel.w(r);
+            }
+        }
+    }
+    sum
+}
+
+/// The mass rule of a grain that melts into fluid (README, "melts_to"): it keeps its sphere's
+/// mass m = ρ0 π d³/6, so the melt is at rest at the spacing s = (π/6)^(1/3) d where m/s³ = ρ0 —
+/// 0.806 d, the powder shrinking as it melts. The fluid's summation density there, with the
+/// kernel and normalisation of the initial lattice (h = 1.3 Δx, Σ m W / Σ_Δx ΔxᵈW), must be ρ0
+/// within 2 %, for the papers' flux (d = 0.5 mm on Δx = 0.525 mm) and for d = Δx. (On the powder's
+/// own lattice, before it has compacted, it reads (π/6)(d/Δx)³: 0.45 and 0.52 ρ0, printed.)
+#[test]
+fn a_melted_grain_is_at_rest_density_at_the_compacted_spacing() {
+    for (d, dx) in [(0.5e-3, 0.525e-3), (1e-3, 1e-3)] {
+        let kernel = isph::kernel::Kernel::<3>::new(isph::kernel::KernelKind::WendlandC2, 1.3 * dx);
+        let norm = lattice_w_sum(&kernel, dx) * dx.powi(3);
+        let mass = std::f64::consts::PI / 6.0 * d * d * d; // per unit ρ0
+        let s = (std::f64::consts::PI / 6.0).cbrt() * d;
+        let compacted = mass * lattice_w_sum(&kernel, s) / norm;
+        let loose = mass * lattice_w_sum(&kernel, dx) / norm;
+        println!(
+            "melt of d = {d}: ρ/ρ0 {compacted:.4} at s = {:.3} dx, {loose:.4} on the powder lattice",
+            s / dx
+        );
+        assert!(
+            (compacted - 1.0).abs() < 0.02,
+            "compacted melt at {compacted} ρ0"
+        );
+    }
 }

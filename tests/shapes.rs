@@ -120,6 +120,7 @@ exclude = [{ type = "cylinder", base = [0.005, 0.003, 0.002], axis = [0.0, 0.0, 
 name = "wire"
 kind = "driven"
 material = "flux"
+motion = { velocity = [0.005, 0.0, 0.0] }
 shape = { type = "cylinder", base = [0.005, 0.003, 0.0025], axis = [0.0, 0.0, 1.0], radius = 0.00075, length = 0.008 }
 "#;
 
@@ -249,4 +250,16 @@ fn a_body_read_from_a_frame_equals_the_frame_bit_for_bit() {
             .any(|&i| frame.field("vz").unwrap().get(i) != 0.0);
         assert!(moved, "frame at t = {} holds a bed at rest", frame.t);
     }
+    // A run of another spacing is refused, naming the key.
+    let other = from.replace("dx = 0.000525", "dx = 0.0006");
+    let scene = Scene::parse(
+        &other,
+        "other dx",
+        &["bodies.1.shape.max=[0.0042, 0.0042, 0.0063]".into()],
+    )
+    .unwrap();
+    let err = isph::sim::Simulation::<3>::new(scene)
+        .err()
+        .expect("a dx mismatch is an error");
+    assert!(err.to_string().contains("bodies[0].shape.file"), "{err}");
 }

@@ -161,7 +161,10 @@ impl<const D: usize> PairPaths<D> for GrainHeat {
         }
         let sphere = |i: usize| {
             parts.dem.radius[i] > 0.0
-                && matches!(parts.kind[i], Kind::Grain | Kind::Wall | Kind::Solid)
+                && matches!(
+                    parts.kind[i],
+                    Kind::Grain | Kind::Wall | Kind::Solid | Kind::Driven
+                )
         };
         if !(sphere(a) && sphere(b)) {
             return None;

@@ -147,6 +147,8 @@ pub struct Dem<const D: usize> {
     pub list_radius: f64,
     /// How far a grain may move within one scene step before the list misses a contact [m].
     margin: f64,
+    /// Particle spacing Δx [m] (the contact radius Δx/2 of boundary particles).
+    dx: f64,
 }
 
 /// A number in [0, 1) from `seed` (SplitMix64, Steele et al. 2014).
@@ -281,6 +283,7 @@ impl<const D: usize> Dem<D> {
             stable_dt: stable_min,
             list_radius,
             margin,
+            dx: setup.dx,
         })
     }
 
@@ -292,12 +295,13 @@ impl<const D: usize> Dem<D> {
     }
 
     /// The longest scene step a grain-only scene takes: [`MAX_STEPS_PER_LIST`] DEM steps, and no
-    /// more than the time the fastest grain (speed plus what gravity adds meanwhile) needs to
-    /// cover half the margin.
+    /// more than the time the fastest grain (speed plus what gravity adds meanwhile) or driven
+    /// particle needs to cover half the margin.
     pub fn step_limit(&self, parts: &Particles<D>) -> f64 {
         let longest = MAX_STEPS_PER_LIST as f64 * self.dt;
+        // Driven partners close in on the grains as fast as the grains move.
         let v_max = (0..parts.len())
-            .filter(|&a| self.moves(parts, a))
+            .filter(|&a| self.moves(parts, a) || parts.kind[a] == Kind::Driven)
             .map(|a| parts.v[a].norm())
             .fold(0.0, f64::max)
             + self.gravity.norm() * longest;
@@ -320,6 +324,13 @@ impl<const D: usize> Dem<D> {
         external: Option<&[Option<ExternalLoad<D>>]>,
     ) -> Result<DemReport, DemError> {
         let t0 = Instant::now();
+        // A particle that became a boundary during the run (a melt frozen into a solid) is a
+        // contact partner of radius Δx/2 like the walls and solids it now is.
+        for (radius, kind) in parts.dem.radius.iter_mut().zip(&parts.kind) {
+            if *radius == 0.0 && kind.is_boundary() {
+                *radius = 0.5 * self.dx;
+            }
+        }
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
         self.external_loads = match external {
             Some(loads) => grains

@@ -79,7 +79,8 @@ impl<const D: usize> FluidCore<D> {
     /// away) loses the part of its velocity that moves it further in, along n̂ = the mean direction
     /// away from those wall particles. This is the no-penetration condition applied kinematically;
     /// it matters for the free-surface particles of a thin front, which carry no pressure to hold
-    /// them off a wall, and it adds no energy (unlike a repulsive force).
+    /// them off a wall, and it adds no energy (unlike a repulsive force). Next to a driven body the
+    /// velocity is taken relative to the body's.
     pub(super) fn wall_contact(
         &self,
         parts: &Particles<D>,
@@ -89,9 +90,15 @@ impl<const D: usize> FluidCore<D> {
     ) -> Vector<D> {
         let r0 = 0.75 * self.dx;
         let mut n = Vector::<D>::zeros();
+        // The wall's velocity there, weighted like the normal (0 but for driven bodies).
+        let (mut v_wall, mut weight) = (Vector::<D>::zeros(), 0.0);
         pairs.for_each(a, |b, r_ab, r| {
             if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
                 n += r_ab / r * (r0 - r);
+                if parts.kind[b] == Kind::Driven {
+                    v_wall += parts.v[b] * (r0 - r);
+                }
+                weight += r0 - r;
             }
         });
         let len = n.norm();
@@ -99,7 +106,11 @@ impl<const D: usize> FluidCore<D> {
             return v;
         }
         let n = n / len;
-        let vn = v.dot(&n);
+        let vn = if weight > 0.0 && v_wall != Vector::<D>::zeros() {
+            (v - v_wall / weight).dot(&n)
+        } else {
+            v.dot(&n)
+        };
         if vn < 0.0 { v - n * vn } else { v }
     }
 }

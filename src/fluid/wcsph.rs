@@ -178,10 +178,11 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
                 pairs.for_each(a, |b, r_ab, r| {
                     let kb = parts.kind[b];
                     if kb == Kind::Fluid || kb.is_boundary() {
-                        let vb = if kb == Kind::Fluid {
-                            velocity[b]
-                        } else {
-                            Vector::<D>::zeros()
+                        let vb = match kb {
+                            Kind::Fluid => velocity[b],
+                            // A driven boundary's motion compresses or expands the fluid.
+                            Kind::Driven => parts.v[b],
+                            _ => Vector::<D>::zeros(),
                         };
                         let v_b = parts.mass[b] / rho[b];
                         continuity += v_b * (velocity[a] - vb).dot(&kernel.grad(&r_ab, r));

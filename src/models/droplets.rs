@@ -1,7 +1,8 @@
 //! The droplet emitter of the weld-pool scene (Komen et al. 2018, l.63): every period the wire
 //! particles within `layers` layers of the tip become droplet particles — fluid at `speed`
-//! straight down and at `temperature` — and the wire, fed downwards by its driven motion, gets
-//! those layers back on top, so its particle count and its length stay constant.
+//! straight down and at `temperature`, joining the droplet body — and the wire, fed downwards by
+//! its driven motion, gets those layers back on top, so its particle count and its length stay
+//! constant.
 
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::{Body, Material, SceneError, positive};
@@ -20,15 +21,18 @@ pub struct DropletSpec {
     pub layers: usize,
     /// Speed of the droplet straight down (against the last axis) [m/s] (1.5 in the paper).
     pub speed: f64,
-    /// Temperature of the droplet [K] (2500 in the paper).
-    pub temperature: f64,
-    /// The droplet's material (a `[[materials]]` name; steel).
-    pub material: String,
+    /// Temperature of the droplet [K] (2500 in the paper; needs `[thermal]`). Without it a
+    /// droplet takes its body's thermal initial state.
+    #[serde(default)]
+    pub temperature: Option<f64>,
+    /// The body the droplets join: of kind `fluid`, usually `shape = { type = "empty" }`; its
+    /// material is the droplets'.
+    pub body: String,
 }
 
 impl DropletSpec {
     /// Checks values and names against the scene's bodies and materials.
-    pub fn validate(&self, bodies: &[Body], materials: &[Material]) -> Result<(), SceneError> {
+    pub fn validate(&self, bodies: &[Body]) -> Result<(), SceneError> {
         match bodies.iter().find(|b| b.name == self.wire) {
             Some(b) if b.kind == Kind::Driven => {}
             Some(b) => {
@@ -51,7 +55,29 @@ impl DropletSpec {
             }
         }
         positive("droplets.period", self.period)?;
-        positive("droplets.temperature", self.temperature)?;
+        if let Some(t) = self.temperature {
+            positive("droplets.temperature", t)?;
+        }
+        match bodies.iter().find(|b| b.name == self.body) {
+            Some(b) if b.kind == Kind::Fluid => {}
+            Some(b) => {
+                return Err(SceneError::invalid(
+                    "droplets.body",
+                    &self.body,
+                    format!(
+                        "must name a body of kind `fluid`; it is `{}`",
+                        b.kind.name()
+                    ),
+                ));
+            }
+            None => {
+                return Err(SceneError::invalid(
+                    "droplets.body",
+                    &self.body,
+                    "must name a body (e.g. one with shape = { type = \"empty\" })",
+                ));
+            }
+        }
         if self.layers == 0 {
             return Err(SceneError::invalid("droplets.layers", 0, "must be ≥ 1"));
         }
@@ -60,14 +86,6 @@ impl DropletSpec {
                 "droplets.speed",
                 self.speed,
                 "must be ≥ 0 and finite",
-            ));
-        }
-        if !materials.iter().any(|m| m.name == self.material) {
-            let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-            return Err(SceneError::invalid(
-                "droplets.material",
-                &self.material,
-                format!("must name a material, one of {names:?}"),
             ));
         }
         Ok(())
@@ -79,6 +97,7 @@ impl DropletSpec {
 pub struct Emitter {
     spec: DropletSpec,
     wire: u16,
+    body: u16,
     material: u16,
     density: f64,
     /// Droplets emitted so far.
@@ -89,21 +108,23 @@ impl Emitter {
     /// The emitter of a validated scene's `[droplets]` table.
     pub fn new(spec: &DropletSpec, bodies: &[Body], materials: &[Material]) -> Self {
         let wire = bodies.iter().position(|b| b.name == spec.wire).unwrap_or(0);
+        let body = bodies.iter().position(|b| b.name == spec.body).unwrap_or(0);
         let material = materials
             .iter()
-            .position(|m| m.name == spec.material)
+            .position(|m| m.name == bodies[body].material)
             .unwrap_or(0);
         Emitter {
             spec: spec.clone(),
             wire: wire as u16,
+            body: body as u16,
             material: material as u16,
             density: materials[material].density,
             emitted: 0,
         }
     }
 
-    /// The droplet temperature [K].
-    pub fn temperature(&self) -> f64 {
+    /// The droplet temperature [K], if given.
+    pub fn temperature(&self) -> Option<f64> {
         self.spec.temperature
     }
 
@@ -112,10 +133,38 @@ impl Emitter {
         t - start >= (self.emitted + 1) as f64 * self.spec.period * (1.0 - 1e-9)
     }
 
+    /// Refuses a wire that has no more layers than a droplet takes (it would shed itself whole).
+    pub fn check_wire<const D: usize>(
+        &self,
+        parts: &Particles<D>,
+        dx: f64,
+    ) -> Result<(), SceneError> {
+        let heights = (0..parts.len())
+            .filter(|&i| parts.body[i] == self.wire && parts.kind[i] == Kind::Driven)
+            .map(|i| parts.x[i][D - 1]);
+        let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+            (a.min(z), b.max(z))
+        });
+        let layers = if hi >= lo {
+            ((hi - lo) / dx).round() as usize + 1
+        } else {
+            0
+        };
+        if layers <= self.spec.layers {
+            return Err(SceneError::invalid(
+                "droplets.layers",
+                self.spec.layers,
+                format!("must be fewer than the wire's {layers} layers"),
+            ));
+        }
+        Ok(())
+    }
+
     /// Detaches the wire's tip: returns the droplet particles (at the tip particles' positions,
-    /// moving down at the droplet speed, of the droplet material with mass ρ Δx^D) and moves the
-    /// tip particles on top of the wire, one wire length up. Layers are the wire particles'
-    /// heights along the last axis in steps of Δx.
+    /// moving down at the droplet speed, of the droplet body and its material, mass ρ Δx^D) and
+    /// moves the tip particles on top of the wire, one wire length up, with the rest of their
+    /// state (the papers' wire is adiabatic; a conducting wire's hot tip goes up with them).
+    /// Layers are the wire particles' heights along the last axis in steps of Δx.
     pub fn detach<const D: usize>(&mut self, parts: &mut Particles<D>, dx: f64) -> Particles<D> {
         let wire: Vec<usize> = (0..parts.len())
             .filter(|&i| parts.body[i] == self.wire && parts.kind[i] == Kind::Driven)
@@ -140,7 +189,7 @@ impl Emitter {
                     self.density,
                     Kind::Fluid,
                     self.material,
-                    self.wire,
+                    self.body,
                 );
                 parts.x[i][D - 1] += length * dx;
             }

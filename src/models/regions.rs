@@ -38,10 +38,13 @@ impl RegionSpec {
                 "must be a non-empty name of letters, digits and _",
             ));
         }
-        if matches!(self.shape, Shape::Container { .. } | Shape::Frame { .. }) {
+        if matches!(
+            self.shape,
+            Shape::Container { .. } | Shape::Frame { .. } | Shape::Empty {}
+        ) {
             return Err(SceneError::invalid(
                 key("shape.type"),
-                "container or frame",
+                "container, frame or empty",
                 "a region is a box, ball, cylinder or half_ellipsoid",
             ));
         }
@@ -78,9 +81,7 @@ impl<const D: usize> Region<D> {
             .as_ref()
             .and_then(|c| bodies.iter().find(|b| &b.name == c))
             .and_then(|b| b.motion.as_ref())
-            .map_or(Vector::<D>::zeros(), |m| {
-                Vector::<D>::from_fn(|k, _| m.velocity[k])
-            });
+            .map_or(Vector::<D>::zeros(), |m| m.velocity_vector::<D>());
         Region {
             name: spec.name.clone(),
             shape: spec.shape.clone(),

@@ -66,6 +66,13 @@ impl Scene {
             return Err(SceneError::invalid("time.cfl", c, "must be in (0, 1]"));
         }
         positive("time.output_interval", t.output_interval)?;
+        if t.start_after_melted == Some(0) {
+            return Err(SceneError::invalid(
+                "time.start_after_melted",
+                0,
+                "must be ≥ 1 (leave it out to start at once)",
+            ));
+        }
         if t.start_after_melted.is_some() && self.thermal.is_none() {
             return Err(SceneError::invalid(
                 "time.start_after_melted",
@@ -200,13 +207,16 @@ impl Scene {
             self.validate_shape(&key("shape"), &b.shape)?;
             for (j, e) in b.exclude.iter().enumerate() {
                 let k = key(&format!("exclude[{j}]"));
-                if matches!(e, Shape::Container { .. } | Shape::Frame { .. }) {
+                if matches!(
+                    e,
+                    Shape::Container { .. } | Shape::Frame { .. } | Shape::Empty {}
+                ) {
                     return Err(SceneError::invalid(
                         format!("{k}.type"),
-                        if matches!(e, Shape::Frame { .. }) {
-                            "frame"
-                        } else {
-                            "container"
+                        match e {
+                            Shape::Frame { .. } => "frame",
+                            Shape::Empty {} => "empty",
+                            _ => "container",
                         },
                         "an excluded shape is a box, ball, cylinder or half_ellipsoid",
                     ));
@@ -226,7 +236,14 @@ impl Scene {
             }
         }
         if let Some(d) = &self.droplets {
-            d.validate(&self.bodies, &self.materials)?;
+            d.validate(&self.bodies)?;
+            if d.temperature.is_some() && self.thermal.is_none() {
+                return Err(SceneError::invalid(
+                    "droplets.temperature",
+                    d.temperature,
+                    "a droplet temperature needs a [thermal] table",
+                ));
+            }
             if self.fluid.is_none() {
                 return Err(SceneError::invalid(
                     "droplets",
@@ -369,6 +386,7 @@ impl Scene {
                     ));
                 }
             }
+            Shape::Empty {} => {}
             Shape::Frame { file, body, time } => {
                 if file.is_empty() {
                     return Err(SceneError::invalid(
@@ -425,13 +443,20 @@ impl Scene {
                 }
                 Shape::Cylinder {
                     base,
+                    axis,
                     radius,
                     length,
-                    ..
                 } => {
-                    let reach = radius + length;
-                    let lo: Vec<f64> = base.iter().map(|c| c - reach).collect();
-                    let hi: Vec<f64> = base.iter().map(|c| c + reach).collect();
+                    // The bounding box of the two end discs.
+                    let norm = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+                    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..self.dim)
+                        .map(|k| {
+                            let a = axis[k] / norm;
+                            let reach = radius * (1.0 - a * a).max(0.0).sqrt();
+                            let end = base[k] + length * a;
+                            (base[k].min(end) - reach, base[k].max(end) + reach)
+                        })
+                        .unzip();
                     cells(&lo, &hi, 1.0)
                 }
                 Shape::HalfEllipsoid {
@@ -442,7 +467,7 @@ impl Scene {
                     cells(&lo, &hi, 1.0)
                 }
                 // A frame holds what the earlier run held, which passed this check.
-                Shape::Frame { .. } => 0.0,
+                Shape::Frame { .. } | Shape::Empty {} => 0.0,
             };
         }
         if total.is_nan() || total > MAX_PARTICLES {

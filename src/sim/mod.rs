@@ -186,16 +186,20 @@ impl<const D: usize> Simulation<D> {
                 gas: GasGap::of(spec),
             }));
         }
+        let droplet_emitter = scene
+            .droplets
+            .as_ref()
+            .map(|d| crate::models::Emitter::new(d, &scene.bodies, &scene.materials));
+        if let Some(emitter) = &droplet_emitter {
+            emitter.check_wire(&particles, scene.dx)?;
+        }
         let scene_start = scene.time.start_after_melted;
         let regions = scene
             .regions
             .iter()
             .map(|r| crate::models::Region::new(r, &scene.bodies))
             .collect();
-        let droplet_emitter = scene
-            .droplets
-            .as_ref()
-            .map(|d| crate::models::Emitter::new(d, &scene.bodies, &scene.materials));
+
         Ok(Simulation {
             scene,
             particles,
@@ -378,16 +382,8 @@ impl<const D: usize> Simulation<D> {
         self.t += dt;
         self.step += 1;
         if let Some(n) = self.scene.time.start_after_melted {
-            if !moving
-                && self
-                    .particles
-                    .thermal
-                    .molten_once
-                    .iter()
-                    .filter(|&&m| m)
-                    .count()
-                    >= n
-            {
+            let molten = record.thermal.as_ref().map_or(0, |r| r.thermal_molten_once);
+            if !moving && molten >= n {
                 self.start_motion();
             }
             record.motion_held = Some(self.motion_started.is_none());
@@ -397,7 +393,7 @@ impl<const D: usize> Simulation<D> {
         {
             let droplet = emitter.detach(&mut self.particles, self.scene.dx);
             let temperature = emitter.temperature();
-            self.append(&droplet, Some(temperature));
+            self.append(&droplet, temperature);
         }
         self.count_regions(&mut record);
         if self.appended > 0 {

@@ -69,7 +69,7 @@ impl<const D: usize> Simulation<D> {
             if p.kind[i] == Kind::Driven
                 && let Some(m) = &self.scene.bodies[p.body[i] as usize].motion
             {
-                p.v[i] = crate::particles::Vector::<D>::from_fn(|k, _| m.velocity[k]);
+                p.v[i] = m.velocity_vector::<D>();
             }
         }
     }

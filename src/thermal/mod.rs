@@ -50,8 +50,9 @@
 //!
 //! Energy balance per step: ΔE = Σ m_a (h^{n+1} − h^n) against the heat Q that crossed the
 //! boundaries (ghosts, reservoirs, faces) and the volume sources in the step, with the same θ
-//! weighting; the interior pair sums cancel. The relative imbalance |ΔE − Q| / max(|ΔE|, |Q|) is in
-//! the diagnostics.
+//! weighting; the interior pair sums cancel. The relative imbalance |ΔE − Q| / max(|ΔE|, |Q|, M/2),
+//! M = Σ_a |m_a Δh_a| the heat moved between particles (so that a body that only redistributes its
+//! heat reads its round-off, not 100 %), is in the diagnostics.
 
 pub mod analytic;
 pub mod enthalpy;

@@ -357,6 +357,13 @@ impl ThermalSpec {
                         "a face temperature needs a body of shape `box` (its faces are the mirror planes)",
                     ));
                 }
+                if setup.bodies[bi].kind == crate::particles::Kind::Driven {
+                    return Err(SceneError::invalid(
+                        key("temperature"),
+                        t,
+                        "a face temperature needs a body at rest (the mirror planes stay where the box starts); hold a driven body at a temperature with [[thermal.bodies]] fixed = true",
+                    ));
+                }
                 if c.flux != 0.0 || c.convection != 0.0 || c.emissivity != 0.0 {
                     return Err(SceneError::invalid(
                         key("temperature"),
