@@ -284,24 +284,16 @@ pub fn lattice<const D: usize>(shape: &Shape, dx: f64) -> Vec<Vector<D>> {
                 }
             });
         }
-        Shape::Cylinder {
-            base,
-            axis,
-            radius,
-            length,
-        } => {
+        Shape::Cylinder { base, axis, .. } => {
             let a = crate::setup::unit::<D>(axis);
             // Half a spacing along a coordinate axis, so that n Δx of length hold n layers.
             let shift: [f64; D] =
                 std::array::from_fn(|k| if a[k].abs() > 1.0 - 1e-12 { 0.5 } else { 0.0 });
-            let lo: [isize; D] = std::array::from_fn(|k| {
-                let reach = radius * (1.0 - a[k] * a[k]).max(0.0).sqrt();
-                (((length * a[k]).min(0.0) - reach) / dx).floor() as isize - 1
-            });
-            let span: [isize; D] = std::array::from_fn(|k| {
-                let reach = radius * (1.0 - a[k] * a[k]).max(0.0).sqrt();
-                (((length * a[k]).max(0.0) + reach) / dx).ceil() as isize + 2 - lo[k]
-            });
+            let (bmin, bmax) = shape.cylinder_bounds(D).unwrap_or_default();
+            let lo: [isize; D] =
+                std::array::from_fn(|k| ((bmin[k] - base[k]) / dx).floor() as isize - 1);
+            let span: [isize; D] =
+                std::array::from_fn(|k| ((bmax[k] - base[k]) / dx).ceil() as isize + 2 - lo[k]);
             for_each_index(&span, &lo, |idx| {
                 let x = shifted_site(base, idx, &shift, dx);
                 if shape.contains(&x, dx) {

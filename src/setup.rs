@@ -261,6 +261,31 @@ pub fn unit<const D: usize>(v: &[f64]) -> Vector<D> {
 const BOUNDARY_SLACK: f64 = 1e-9;
 
 impl Shape {
+    /// The cylinder's bounding box (the box of its two end discs), `dim` components; `None` for
+    /// the other shapes.
+    pub fn cylinder_bounds(&self, dim: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+        let Shape::Cylinder {
+            base,
+            axis,
+            radius,
+            length,
+        } = self
+        else {
+            return None;
+        };
+        let norm = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+        Some(
+            (0..dim)
+                .map(|k| {
+                    let a = axis[k] / norm;
+                    let reach = radius * (1.0 - a * a).max(0.0).sqrt();
+                    let end = base[k] + length * a;
+                    (base[k].min(end) - reach, base[k].max(end) + reach)
+                })
+                .unzip(),
+        )
+    }
+
     /// True if `x` lies in the closed volume of the shape (boundary included) on a lattice of
     /// spacing `dx` (a container's walls are `layers` spacings thick). A frame or an empty body has
     /// no volume: false.

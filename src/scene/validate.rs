@@ -441,22 +441,8 @@ impl Scene {
                     let hi: Vec<f64> = centre.iter().map(|c| c + radius).collect();
                     cells(&lo, &hi, 1.0)
                 }
-                Shape::Cylinder {
-                    base,
-                    axis,
-                    radius,
-                    length,
-                } => {
-                    // The bounding box of the two end discs.
-                    let norm = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
-                    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..self.dim)
-                        .map(|k| {
-                            let a = axis[k] / norm;
-                            let reach = radius * (1.0 - a * a).max(0.0).sqrt();
-                            let end = base[k] + length * a;
-                            (base[k].min(end) - reach, base[k].max(end) + reach)
-                        })
-                        .unzip();
+                Shape::Cylinder { .. } => {
+                    let (lo, hi) = b.shape.cylinder_bounds(self.dim).unwrap_or_default();
                     cells(&lo, &hi, 1.0)
                 }
                 Shape::HalfEllipsoid {
