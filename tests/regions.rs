@@ -205,3 +205,107 @@ rides_with = "wire"
     }
     assert!((region.offset(sim.t)[0] - 0.05 * 0.2).abs() < 1e-15);
 }
+
+/// Exposed in any direction: on a block of 8 × 6 × 5 lattice sites, exactly its outer layer (faces,
+/// edges and corners: 240 − 6·4·3 = 168); on a ball of radius 6Δx (a stair-stepped lattice
+/// surface), every site with an empty face neighbour and only sites with some empty neighbour
+/// among the 26 around them.
+#[test]
+fn exposed_particles_are_the_outer_layer() {
+    let text = r#"
+dim = 3
+dx = 0.001
+[domain]
+min = [-0.02, -0.02, -0.02]
+max = [0.03, 0.03, 0.03]
+[time]
+t_end = 0.001
+dt = 1e-4
+output_interval = 0.001
+[[materials]]
+name = "flux"
+density = 3230.0
+[[bodies]]
+name = "block"
+kind = "solid"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.008, 0.006, 0.005] }
+[[bodies]]
+name = "ball"
+kind = "grain"
+material = "flux"
+shape = { type = "ball", centre = [0.0, 0.0, -0.0125], radius = 0.006 }
+"#;
+    let scene = Scene::parse(text, "exposure", &[]).unwrap();
+    scene.validate().unwrap();
+    let parts = geometry::build::<3>(&scene).unwrap();
+    let domain = geometry::domain::<3>(&scene);
+    let dx = 0.001;
+    let kernel = isph::kernel::Kernel::<3>::new(isph::kernel::KernelKind::WendlandC2, 1.3 * dx);
+    let list = NeighbourList::build(&parts.x, kernel.support(), &domain);
+    let pairs = isph::operators::Pairs {
+        x: &parts.x,
+        nl: &list,
+        kernel: &kernel,
+        domain: &domain,
+    };
+    let set = isph::models::exposed(&parts, &pairs, dx);
+    let block: Vec<usize> = set
+        .iter()
+        .copied()
+        .filter(|&i| parts.body[i] == 0)
+        .collect();
+    let n = [8i64, 6, 5];
+    let outer = |i: usize| {
+        (0..3).any(|k| {
+            let j = (parts.x[i][k] / dx - 0.5).round() as i64;
+            j == 0 || j == n[k] - 1
+        })
+    };
+    println!("exposed: {} of the block's 240 sites", block.len());
+    assert_eq!(block.len(), 168);
+    assert!(block.iter().all(|&i| outer(i)));
+    let ball: Vec<usize> = (0..parts.len()).filter(|&i| parts.body[i] == 1).collect();
+    let occupied = |x: Vector<3>| ball.iter().any(|&j| (parts.x[j] - x).norm() < 0.1 * dx);
+    let (mut face_open, mut any_open) = (Vec::new(), Vec::new());
+    for &i in &ball {
+        let (mut face, mut any) = (false, false);
+        for a in -1i32..=1 {
+            for b in -1i32..=1 {
+                for c in -1i32..=1 {
+                    let step = Vector::<3>::new(a as f64, b as f64, c as f64) * dx;
+                    if (a, b, c) != (0, 0, 0) && !occupied(parts.x[i] + step) {
+                        any = true;
+                        face |= a.abs() + b.abs() + c.abs() == 1;
+                    }
+                }
+            }
+        }
+        if face {
+            face_open.push(i);
+        }
+        if any {
+            any_open.push(i);
+        }
+    }
+    let shell: Vec<usize> = set
+        .iter()
+        .copied()
+        .filter(|&i| parts.body[i] == 1)
+        .collect();
+    println!(
+        "exposed: {} of the ball's {} sites; {} with an empty face neighbour, {} with any",
+        shell.len(),
+        ball.len(),
+        face_open.len(),
+        any_open.len()
+    );
+    assert!(
+        face_open.iter().all(|i| shell.contains(i)),
+        "a site open to a face is not exposed"
+    );
+    assert!(
+        shell.iter().all(|i| any_open.contains(i)),
+        "an enclosed site is exposed"
+    );
+}

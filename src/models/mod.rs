@@ -11,7 +11,7 @@ mod regions;
 
 pub use body_force::{BodyForce, BodyForceSpec};
 pub use droplets::{DropletSpec, Emitter};
-pub use regions::{Region, RegionSpec, touching_isotherm};
+pub use regions::{Region, RegionSpec, exposed, touching_isotherm};
 
 use crate::particles::Vector;
 

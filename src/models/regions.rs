@@ -4,6 +4,7 @@
 //! and the arc pressure act on these sets; every step the diagnostics carry their counts.
 
 use crate::neighbours::{Domain, NeighbourList};
+use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::{Body, SceneError, Shape};
 use serde::{Deserialize, Serialize};
@@ -187,6 +188,55 @@ pub fn touching_isotherm<const D: usize>(
                     let b = b as usize;
                     hot(b) && domain.displacement(&parts.x[a], &parts.x[b]).norm() <= reach
                 })
+        })
+        .collect()
+}
+
+/// The particles exposed to the outside (the melt, slag and cavity surfaces that emit, Komen et al.
+/// 2018, Eq. 5–6), of any kind and facing any direction: a cut kernel support — the divergence of
+/// position ∇·r = −Σ_b V r_ab·∇W_ab below 0.75 (2-D) / 0.8 (3-D) of its lattice value, the fluid's
+/// free-surface test (Lee et al. 2008) with the lattice volume V = Δx^D for every particle — and no
+/// particle of the support inside the cone of half-angle atan ½ about the outward normal
+/// −Σ_b ∇_a W_ab (the scan region of Marrone et al. 2010; the cone of the thermal face loads, about
+/// the local normal instead of an axis). Removed particles neither count nor block.
+pub fn exposed<const D: usize>(parts: &Particles<D>, pairs: &Pairs<D>, dx: f64) -> Vec<usize> {
+    let kernel = pairs.kernel;
+    let interior = operators::lattice_position_divergence(kernel, dx);
+    let threshold = if D == 2 { 0.75 } else { 0.8 };
+    let volume = dx.powi(D as i32);
+    let present = |i: usize| parts.kind[i] != Kind::Removed;
+    (0..parts.len())
+        .filter(|&a| present(a))
+        .filter(|&a| {
+            let (mut div_r, mut colour) = (0.0, Vector::<D>::zeros());
+            pairs.for_each(a, |b, r_ab, r| {
+                if present(b) && r > 0.0 {
+                    div_r -= volume * r * kernel.dw_dr(r);
+                    colour += kernel.grad(&r_ab, r) * volume;
+                }
+            });
+            if div_r >= threshold * interior {
+                return false;
+            }
+            let len = colour.norm();
+            if len == 0.0 {
+                return true;
+            }
+            // Σ ∇_a W_ab points into the body (towards the neighbours); the scan cone is about the
+            // opposite direction: a neighbour b is in it when (x_b − x_a)·n < 0.
+            let n = colour / len;
+            let mut blocked = false;
+            pairs.for_each(a, |b, r_ab, _| {
+                let d = -r_ab;
+                let along = d.dot(&n);
+                if present(b)
+                    && along < -0.25 * dx
+                    && d.norm_squared() - along * along < 0.25 * along * along
+                {
+                    blocked = true;
+                }
+            });
+            !blocked
         })
         .collect()
 }
