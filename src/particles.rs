@@ -167,33 +167,30 @@ impl<const D: usize> Particles<D> {
     /// is not set up leaves its columns empty).
     pub fn columns_agree(&self) -> bool {
         let n = self.len();
-        let ok = |len: usize| len == 0 || len == n;
-        [
+        let core = [
             self.v.len(),
             self.mass.len(),
             self.rho.len(),
             self.p.len(),
             self.kind.len(),
-        ]
-        .iter()
-        .chain([self.material.len(), self.body.len()].iter())
-        .all(|&l| l == n)
-            && [
-                self.fluid.rho0.len(),
-                self.fluid.mu.len(),
-                self.fluid.surface.len(),
-                self.dem.radius.len(),
-                self.dem.inertia.len(),
-                self.dem.omega.len(),
-                self.thermal.active.len(),
-                self.thermal.fixed.len(),
-                self.thermal.power.len(),
-                self.thermal.enthalpy.len(),
-                self.thermal.temperature.len(),
-                self.thermal.molten_once.len(),
-            ]
-            .iter()
-            .all(|&l| ok(l))
+            self.material.len(),
+            self.body.len(),
+        ];
+        let modules = [
+            self.fluid.rho0.len(),
+            self.fluid.mu.len(),
+            self.fluid.surface.len(),
+            self.dem.radius.len(),
+            self.dem.inertia.len(),
+            self.dem.omega.len(),
+            self.thermal.active.len(),
+            self.thermal.fixed.len(),
+            self.thermal.power.len(),
+            self.thermal.enthalpy.len(),
+            self.thermal.temperature.len(),
+            self.thermal.molten_once.len(),
+        ];
+        core.iter().all(|&l| l == n) && modules.iter().all(|&l| l == 0 || l == n)
     }
 
     /// Volume m/ρ of particle `i` [m^D].

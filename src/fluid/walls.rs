@@ -32,12 +32,12 @@ impl<const D: usize> FluidCore<D> {
                     }
                 });
                 let shepard = if den > 0.0 { sum / den } else { sum };
-                if parts.kind[a] == Kind::Driven {
-                    let u_wall = parts.v[a] + self.surface_velocity[parts.body[a] as usize];
-                    u_wall * 2.0 - shepard
+                let u_wall = if parts.kind[a] == Kind::Driven {
+                    parts.v[a] + self.surface_velocity[parts.body[a] as usize]
                 } else {
-                    -shepard
-                }
+                    Vector::<D>::zeros()
+                };
+                u_wall * 2.0 - shepard
             })
             .collect()
     }
@@ -106,11 +106,8 @@ impl<const D: usize> FluidCore<D> {
             return v;
         }
         let n = n / len;
-        let vn = if weight > 0.0 && v_wall != Vector::<D>::zeros() {
-            (v - v_wall / weight).dot(&n)
-        } else {
-            v.dot(&n)
-        };
+        // (A normal implies a wall particle within r0, so the weight is positive.)
+        let vn = (v - v_wall / weight).dot(&n);
         if vn < 0.0 { v - n * vn } else { v }
     }
 }
