@@ -7,10 +7,15 @@
 
 mod body_force;
 mod droplets;
+mod heat_sources;
 mod regions;
 
 pub use body_force::{BodyForce, BodyForceSpec};
 pub use droplets::{DropletSpec, Emitter};
+pub use heat_sources::{
+    ArcCurrentSpec, FilmSpec, HeatLoad, HeatSource, HeatSourceSpec, IsothermSpec, Profile,
+    Selection, SourceReport,
+};
 pub use regions::{Region, RegionSpec, exposed, touching_isotherm};
 
 use crate::particles::Vector;
@@ -20,6 +25,8 @@ use crate::particles::Vector;
 pub struct Loads<const D: usize> {
     /// Acceleration [m/s²] beyond gravity and the fluid's own pressure and viscous forces.
     pub acceleration: Vec<Vector<D>>,
+    /// Heat [`HeatLoad`] per particle for the thermal step (empty when no source acts).
+    pub heat: Vec<HeatLoad>,
 }
 
 impl<const D: usize> Loads<D> {
@@ -27,6 +34,23 @@ impl<const D: usize> Loads<D> {
     pub fn reset(&mut self, n: usize) {
         self.acceleration.clear();
         self.acceleration.resize(n, Vector::<D>::zeros());
+        self.heat.clear();
+    }
+
+    /// Adds `load` to particle `a`'s heat load (the heat column grows to the acceleration's
+    /// length on first use).
+    pub fn add_heat(&mut self, a: usize, load: &HeatLoad) {
+        if self.heat.len() < self.acceleration.len() {
+            self.heat
+                .resize(self.acceleration.len(), HeatLoad::default());
+        }
+        if let Some(sum) = self.heat.get_mut(a) {
+            sum.power += load.power;
+            sum.film += load.film;
+            sum.film_target += load.film_target;
+            sum.emission += load.emission;
+            sum.emission_target += load.emission_target;
+        }
     }
 
     /// Adds a per-particle acceleration field (entries past the loads' length are an error of the

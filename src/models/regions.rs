@@ -126,6 +126,61 @@ impl<const D: usize> Region<D> {
     }
 }
 
+impl<const D: usize> Region<D> {
+    /// Per particle: inside the region displaced by `offset` and grown by `thickness` on every
+    /// side — a half-ellipsoid's flat face too, so that the layer of a plate under the arc space
+    /// (its footprint) is within.
+    pub fn within(
+        &self,
+        parts: &Particles<D>,
+        offset: &Vector<D>,
+        thickness: f64,
+        dx: f64,
+    ) -> Vec<bool> {
+        let grown = match grow(&self.shape, thickness) {
+            Shape::HalfEllipsoid {
+                centre,
+                mut semi_axes,
+                up,
+            } => {
+                // Centre moved back by `thickness` across the flat face, the axis along `up`
+                // lengthened so that the apex stays `thickness` beyond the original one.
+                let face = crate::setup::Face::parse(&up, D);
+                let mut centre = centre;
+                if let Some(f) = face {
+                    centre[f.axis] -= f.side as f64 * thickness;
+                    semi_axes[f.axis] += thickness;
+                }
+                Shape::HalfEllipsoid {
+                    centre,
+                    semi_axes,
+                    up,
+                }
+            }
+            other => other,
+        };
+        (0..parts.len())
+            .map(|i| parts.kind[i] != Kind::Removed && grown.contains(&(parts.x[i] - offset), dx))
+            .collect()
+    }
+
+    /// Distance of `x` from the region's axis, the vertical line (along the last axis) through
+    /// its centre — a ball's or half-ellipsoid's centre, a cylinder's base, a box's middle —
+    /// displaced by `offset` [m]: the radius of the papers' radial profiles about the arc.
+    pub fn axis_distance(&self, x: &Vector<D>, offset: &Vector<D>) -> f64 {
+        let centre: Vec<f64> = match &self.shape {
+            Shape::Ball { centre, .. } | Shape::HalfEllipsoid { centre, .. } => centre.clone(),
+            Shape::Cylinder { base, .. } => base.clone(),
+            Shape::Box { min, max } => min.iter().zip(max).map(|(a, b)| 0.5 * (a + b)).collect(),
+            _ => vec![0.0; D],
+        };
+        (0..D - 1)
+            .map(|k| (x[k] - offset[k] - centre[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
 /// `shape` grown outward by `d`.
 fn grow(shape: &Shape, d: f64) -> Shape {
     match shape {

@@ -67,6 +67,9 @@ pub struct Scene {
     /// ([`crate::models::RegionSpec`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub regions: Vec<crate::models::RegionSpec>,
+    /// Heat sources on selected particles ([`crate::models::HeatSourceSpec`]; needs `[thermal]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub heat_sources: Vec<crate::models::HeatSourceSpec>,
     /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplets: Option<crate::models::DropletSpec>,

@@ -235,6 +235,24 @@ impl Scene {
                 ));
             }
         }
+        let region_names: Vec<String> = self.regions.iter().map(|r| r.name.clone()).collect();
+        for (i, h) in self.heat_sources.iter().enumerate() {
+            if self.thermal.is_none() {
+                return Err(SceneError::invalid(
+                    format!("heat_sources[{i}]"),
+                    &h.name,
+                    "a heat source needs a [thermal] table",
+                ));
+            }
+            h.validate(i, &region_names, &self.materials)?;
+            if self.heat_sources[..i].iter().any(|o| o.name == h.name) {
+                return Err(SceneError::invalid(
+                    format!("heat_sources[{i}].name"),
+                    &h.name,
+                    "heat source names must be unique",
+                ));
+            }
+        }
         if let Some(d) = &self.droplets {
             d.validate(&self.bodies)?;
             if d.temperature.is_some() && self.thermal.is_none() {

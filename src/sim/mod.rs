@@ -5,6 +5,7 @@
 mod motion;
 mod outcome;
 mod record;
+mod sources;
 
 pub use outcome::{Discard, Observer, RunOutcome, Status};
 pub use record::StepRecord;
@@ -124,6 +125,8 @@ pub struct Simulation<const D: usize> {
     pub emitter: Option<crate::models::Emitter>,
     /// The scene's regions.
     pub regions: Vec<crate::models::Region<D>>,
+    /// The scene's heat sources.
+    heat_sources: Vec<crate::models::HeatSource>,
     /// Particles appended during the run ([`Simulation::append`]).
     pub appended: usize,
     /// Their enthalpy Σ m h when appended [J (per metre in 2-D)]: heat advected into the run.
@@ -201,7 +204,6 @@ impl<const D: usize> Simulation<D> {
             .collect();
 
         Ok(Simulation {
-            scene,
             particles,
             domain,
             kernel,
@@ -223,6 +225,8 @@ impl<const D: usize> Simulation<D> {
             appended_enthalpy: 0.0,
             emitter: droplet_emitter,
             regions,
+            heat_sources: sources::heat_sources(&scene),
+            scene,
         })
     }
 
@@ -368,8 +372,17 @@ impl<const D: usize> Simulation<D> {
             record.fluid = Some(fluid.step(&mut self.particles, &pairs, &self.loads, dt)?);
         }
         if let Some(thermal) = &mut self.thermal {
+            let input = sources::SourceInput {
+                parts: &self.particles,
+                pairs: &pairs,
+                regions: &self.regions,
+                moving: self.motion_started.map_or(0.0, |s| self.t - s),
+                thermal,
+                dx: self.scene.dx,
+            };
+            sources::apply_heat_sources(&self.heat_sources, &input, &mut self.loads, &mut record);
             let report = thermal
-                .step(&mut self.particles, &pairs, dt)
+                .step(&mut self.particles, &pairs, &self.loads.heat, dt)
                 .map_err(|source| SimError::Thermal { t: self.t, source })?;
             record.thermal = Some(report);
         }

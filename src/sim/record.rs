@@ -37,6 +37,10 @@ pub struct StepRecord {
     /// the step (`region_<name>_inside`, `region_<name>_shell`).
     #[serde(flatten)]
     pub regions: std::collections::BTreeMap<String, usize>,
+    /// Per heat source, the particles it acted on and the heat rate it gave them at the step's
+    /// starting temperatures [W] (`heat_<name>_count`, `heat_<name>_power`).
+    #[serde(flatten)]
+    pub sources: std::collections::BTreeMap<String, f64>,
     /// Particles appended so far ([`crate::sim::Simulation::append`]; only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub appended_particles: Option<usize>,

@@ -318,28 +318,25 @@ impl<const D: usize> Thermal<D> {
                 boundary += q;
             }
         }
-        let ta = t[a];
-        let amb = self.spec.ambient;
-        let faces = load.flux
-            + load.convection * (amb - ta)
-            + load.radiation * (amb.powi(4) - ta.powi(4))
-            + source;
+        let faces = load.rate(t[a]) + source;
         (total + faces, boundary + faces)
     }
 
-    /// One implicit step of length `dt` over the step's pairs; updates enthalpy, temperature and,
-    /// where melting changes them, particle kinds. Returns the step's diagnostics.
+    /// One implicit step of length `dt` over the step's pairs with the heat sources' loads `heat`
+    /// (per particle, or empty); updates enthalpy, temperature and, where melting changes them,
+    /// particle kinds. Returns the step's diagnostics.
     pub fn step(
         &mut self,
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
+        heat: &[crate::models::HeatLoad],
         dt: f64,
     ) -> Result<ThermalReport, ThermalError> {
         let t_start = Instant::now();
         let n = parts.len();
         let theta = self.spec.theta;
         let volume: Vec<f64> = (0..n).map(|a| parts.volume(a)).collect();
-        let (terms, loads) = self.terms(parts, pairs, &volume);
+        let (terms, loads) = self.terms(parts, pairs, &volume, heat);
         let unknowns: Vec<usize> = (0..n)
             .filter(|&a| parts.thermal.active[a] && !parts.thermal.fixed[a])
             .collect();

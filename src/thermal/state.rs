@@ -107,3 +107,18 @@ impl<const D: usize> Thermal<D> {
         (melted, solidified)
     }
 }
+
+impl<const D: usize> Thermal<D> {
+    /// The conductivity of active particle `a` in its current state [W/(m·K)] (0 if inactive).
+    pub fn conductivity_now(&self, parts: &Particles<D>, a: usize) -> f64 {
+        if !parts.thermal.active.get(a).copied().unwrap_or(false) {
+            return 0.0;
+        }
+        let ph = self.phase(parts, a);
+        ph.conductivity_of(
+            parts.thermal.temperature[a],
+            ph.liquid_fraction(parts.thermal.enthalpy[a]),
+            parts.thermal.molten_once[a],
+        )
+    }
+}

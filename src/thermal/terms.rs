@@ -4,6 +4,7 @@
 
 use super::spec::Face;
 use super::{STEFAN_BOLTZMANN, Thermal};
+use crate::models::HeatLoad;
 use crate::operators::Pairs;
 use crate::particles::{Particles, Vector};
 use rayon::prelude::*;
@@ -59,12 +60,25 @@ impl Term {
     }
 }
 
-/// Face terms of one particle for the step: Σ q A, Σ h A, Σ ε σ A.
+/// Face terms and heat-source loads of one particle for the step: Σ P (fluxes times areas and
+/// sources), Σ h A and Σ h A T_ref of the films and convection, Σ ε σ A and Σ ε σ A T_amb⁴ of
+/// the radiation; the heat rate at T is flux + convection_target − convection T +
+/// radiation_target − radiation T⁴.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct FaceLoad {
     pub(super) flux: f64,
     pub(super) convection: f64,
+    pub(super) convection_target: f64,
     pub(super) radiation: f64,
+    pub(super) radiation_target: f64,
+}
+
+impl FaceLoad {
+    /// The heat rate into the particle at temperature `t` [W].
+    pub(super) fn rate(&self, t: f64) -> f64 {
+        self.flux + self.convection_target - self.convection * t + self.radiation_target
+            - self.radiation * t.powi(4)
+    }
 }
 
 impl<const D: usize> Thermal<D> {
@@ -74,6 +88,7 @@ impl<const D: usize> Thermal<D> {
         parts: &Particles<D>,
         pairs: &Pairs<D>,
         volume: &[f64],
+        heat: &[HeatLoad],
     ) -> (Vec<Vec<Term>>, Vec<FaceLoad>) {
         let n = parts.len();
         let support = pairs.kernel.support();
@@ -122,7 +137,15 @@ impl<const D: usize> Thermal<D> {
                     });
                 });
                 self.mirror_terms(a, parts, pairs, &pair_w, support, &mut terms);
-                (terms, self.face_load(a, parts, pairs, volume[a]))
+                let mut load = self.face_load(a, parts, pairs, volume[a]);
+                if let Some(h) = heat.get(a) {
+                    load.flux += h.power;
+                    load.convection += h.film;
+                    load.convection_target += h.film_target;
+                    load.radiation += h.emission;
+                    load.radiation_target += h.emission_target;
+                }
+                (terms, load)
             })
             .collect();
         rows.into_iter().unzip()
@@ -204,6 +227,7 @@ impl<const D: usize> Thermal<D> {
     fn face_load(&self, a: usize, parts: &Particles<D>, pairs: &Pairs<D>, volume: f64) -> FaceLoad {
         let mut load = FaceLoad::default();
         let area = volume.powf((D as f64 - 1.0) / D as f64);
+        let amb = self.spec.ambient;
         for s in self.surfaces.iter().filter(|s| s.body == parts.body[a]) {
             let mut blocked = false;
             pairs.for_each(a, |_, r_ab, _| {
@@ -219,7 +243,9 @@ impl<const D: usize> Thermal<D> {
             if !blocked {
                 load.flux += s.flux * area;
                 load.convection += s.convection * area;
+                load.convection_target += s.convection * area * amb;
                 load.radiation += s.emissivity * STEFAN_BOLTZMANN * area;
+                load.radiation_target += s.emissivity * STEFAN_BOLTZMANN * area * amb.powi(4);
             }
         }
         load
