@@ -104,6 +104,13 @@ pub struct Material {
     /// Dynamic viscosity μ [Pa·s].
     #[serde(default)]
     pub viscosity: f64,
+    /// Volume expansion coefficient β [1/K] of the Boussinesq buoyancy −β (T − T0) g on its fluid
+    /// particles (needs `[thermal]` and `reference_temperature`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal_expansion: Option<f64>,
+    /// Reference temperature T0 [K] of the buoyancy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_temperature: Option<f64>,
 }
 
 /// A body: a shape filled with particles of one kind and material.

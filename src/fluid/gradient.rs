@@ -11,12 +11,15 @@ impl<const D: usize> FluidCore<D> {
     /// (Bonet & Lok 1999): exact for linear p, so still water stays still at walls and at the free
     /// surface; Lind et al. (2012) pair it with shifting, which keeps particles from clumping. Walls
     /// push and never pull: a wall enters with no less than the hydrostatic extrapolation from the
-    /// fluid particle, max(p_w, p_a + ρ0 g·(x_w − x_a)) — equal to p_w in equilibrium, but a fluid
-    /// particle whose pressure spikes is not drawn into the wall.
+    /// fluid particle, max(p_w, p_a + ρ0 a_w·(x_w − x_a)) with a_w the wall's
+    /// [`FluidCore::wall_acceleration`] — equal to p_w in equilibrium, but a fluid particle whose
+    /// pressure spikes is not drawn into the wall.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn corrected_pressure_acceleration(
         &self,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
+        wall_accel: &[Vector<D>],
         volume: &[f64],
         correction: &[Correction<D>],
         p: &[f64],
@@ -32,7 +35,7 @@ impl<const D: usize> FluidCore<D> {
                 pairs.for_each(a, |b, r_ab, r| {
                     if in_fluid_problem(parts, b) {
                         let pb = if parts.kind[b].is_boundary() {
-                            p[b].max(p[a] - parts.fluid.rho0[a] * self.gravity.dot(&r_ab))
+                            p[b].max(p[a] - parts.fluid.rho0[a] * wall_accel[b].dot(&r_ab))
                         } else {
                             p[b]
                         };

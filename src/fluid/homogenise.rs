@@ -157,7 +157,8 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
         core.summation_density(parts, pairs);
         let volume = core.rest_volumes(parts);
         let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
-        let u_star = core.predictor(parts, pairs, loads, dt);
+        let wall_accel = core.wall_acceleration(parts, pairs, loads);
+        let u_star = core.predictor(parts, pairs, loads, &wall_accel, dt);
         let correction = core.correction(parts, pairs, &volume);
         let stiffness = self.stiffness(core, parts, pairs, dt);
 
@@ -183,7 +184,7 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
         let mut iterations = 0;
         let (mut accel, mut err_mean, mut err_max, mut converged);
         loop {
-            core.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+            core.extrapolate_wall_pressure(parts, pairs, &wall_accel, &mut p, true);
             accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &parts.fluid.rho0);
             let predicted: Vec<Vector<D>> = (0..n)
                 .map(|a| {

@@ -395,6 +395,7 @@ impl<const D: usize> FluidCore<D> {
         parts: &Particles<D>,
         pairs: &Pairs<D>,
         loads: &Loads<D>,
+        wall_accel: &[Vector<D>],
         dt: f64,
     ) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
@@ -407,8 +408,8 @@ impl<const D: usize> FluidCore<D> {
                 if parts.kind[a] != Kind::Fluid {
                     return match parts.kind[a] {
                         // A driven boundary carries its motion into ∇·u*.
-                        Kind::Driven => parts.v[a] + self.gravity * dt,
-                        kind if kind.is_boundary() => self.gravity * dt,
+                        Kind::Driven => parts.v[a] + wall_accel[a] * dt,
+                        kind if kind.is_boundary() => wall_accel[a] * dt,
                         _ => Vector::<D>::zeros(),
                     };
                 }

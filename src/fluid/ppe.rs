@@ -12,8 +12,9 @@
 //! - fluid: s_a = −V_a [ρ0 ∇·u*_a / Δt + α (ρ0 − ρ_a) / Δt²] (Cummins & Rudman 1999 for α = 0; the
 //!   linearised density-invariant form of Shao & Lo 2003 for α = 1; mixed as Asai et al. 2012),
 //!   with ρ_a completed by the surface-plane ghosts in rows next to the free surface;
-//! - wall: s_a = Σ_b K_ab ρ0 g·r_ab, which the hydrostatic extension p = ρ0 g·x + c satisfies exactly:
-//!   the Neumann condition ∂p/∂n = ρ0 g·n of a fixed wall (Adami et al. 2012's extrapolation, written
+//! - wall: s_a = Σ_b K_ab ρ0 a_w·r_ab (a_w = g plus the fluid's loads there), which the hydrostatic
+//!   extension p = ρ0 a_w·x + c satisfies exactly: the Neumann condition ∂p/∂n = ρ0 (g + f)·n of a
+//!   fixed wall (Adami et al. 2012's extrapolation, written
 //!   implicitly so the matrix stays symmetric).
 //!
 //! Rows next to the free surface also see ghosts of the fluid reflected across the local surface
@@ -67,8 +68,9 @@ pub struct PpeInput<'a, const D: usize> {
     pub div_u: &'a [f64],
     /// ρ0 per particle.
     pub rho0: &'a [f64],
-    /// Gravity.
-    pub gravity: Vector<D>,
+    /// The acceleration the pressure balances at each wall particle (gravity and the fluid's
+    /// loads, [`super::FluidCore::wall_acceleration`]).
+    pub wall_acceleration: &'a [Vector<D>],
     /// Weight of the density-error term.
     pub alpha: f64,
     /// Time step.
@@ -159,7 +161,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 if let Role::Unknown(ib) = role[b] {
                     entries.push((ib, g_ab - k_ab));
                 }
-                wall_rhs += k_ab * inp.rho0[a] * inp.gravity.dot(&r_ab);
+                wall_rhs += k_ab * inp.rho0[a] * inp.wall_acceleration[a].dot(&r_ab);
             });
             entries.push((ia, diag));
             let entries = crate::linalg::merge_row(entries);

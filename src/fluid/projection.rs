@@ -131,6 +131,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
             GradientKind::Corrected => core.corrected_pressure_acceleration(
                 parts,
                 pairs,
+                &prep.wall_accel,
                 &prep.volume,
                 &prep.correction,
                 &parts.p,
@@ -146,6 +147,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
                 let corrected = core.corrected_pressure_acceleration(
                     parts,
                     pairs,
+                    &prep.wall_accel,
                     &prep.volume,
                     &prep.correction,
                     &parts.p,
@@ -205,6 +207,8 @@ struct Prepared<const D: usize> {
     near_surface: Vec<bool>,
     normal: Vec<Vector<D>>,
     u_star: Vec<Vector<D>>,
+    /// The walls' [`FluidCore::wall_acceleration`].
+    wall_accel: Vec<Vector<D>>,
     correction: Vec<Correction<D>>,
     t_pre: f64,
     t_assembly: f64,
@@ -224,7 +228,8 @@ impl Projection {
         core.summation_density(parts, pairs);
         let volume = core.rest_volumes(parts);
         let (surface, near_surface, normal) = core.free_surface(parts, pairs, &volume);
-        let u_star = core.predictor(parts, pairs, loads, dt);
+        let wall_accel = core.wall_acceleration(parts, pairs, loads);
+        let u_star = core.predictor(parts, pairs, loads, &wall_accel, dt);
         let correction = core.correction(parts, pairs, &volume);
         // The divergence pairs with the gradient: the uncorrected form (divided by the lattice factor)
         // with the symmetric gradient, the corrected form with the corrected gradient. A mismatched
@@ -252,7 +257,7 @@ impl Projection {
             normal: &normal,
             div_u: &div_u,
             rho0: &parts.fluid.rho0,
-            gravity: core.gravity,
+            wall_acceleration: &wall_accel,
             alpha: self.alpha,
             dt,
             laplacian_factor: core.laplacian_factor,
@@ -266,6 +271,7 @@ impl Projection {
             near_surface,
             normal,
             u_star,
+            wall_accel,
             correction,
             t_pre,
             t_assembly,

@@ -2,6 +2,7 @@
 //! the fluid (Adami, Hu & Adams 2012) and the kinematic no-penetration contact.
 
 use super::FluidCore;
+use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use rayon::prelude::*;
@@ -41,8 +42,57 @@ impl<const D: usize> FluidCore<D> {
             })
             .collect()
     }
+    /// The acceleration the fluid's pressure balances at each boundary particle at rest: gravity
+    /// plus the Shepard average Σ_f f_f W_wf / Σ_f W_wf of the loads f (body forces, buoyancy …)
+    /// of the fluid around it, so that the wall's Neumann condition is ∂p/∂n = ρ0 (g + f)·n (a
+    /// no-slip wall: Du/Dt = 0 there). Exactly g where no fluid neighbour carries a load, and for
+    /// every particle that is not a boundary. With g alone, a body force that balances gravity
+    /// (the hydrostatic gradient of a periodic slot) left the walls falling at g Δt in ∇·u*
+    /// against fluid at rest, and a buoyant slot slid up its walls at twice its peak speed.
+    pub(super) fn wall_acceleration(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        loads: &Loads<D>,
+    ) -> Vec<Vector<D>> {
+        let load = |b: usize| loads.acceleration.get(b).copied();
+        if !loads
+            .acceleration
+            .iter()
+            .any(|f| *f != Vector::<D>::zeros())
+        {
+            return vec![self.gravity; parts.len()];
+        }
+        let kernel = pairs.kernel;
+        (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if !parts.kind[a].is_boundary() {
+                    return self.gravity;
+                }
+                let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
+                pairs.for_each(a, |b, _, r| {
+                    if parts.kind[b] == Kind::Fluid
+                        && let Some(f) = load(b)
+                    {
+                        let w = kernel.w(r);
+                        sum += f * w;
+                        den += w;
+                    }
+                });
+                if den > 0.0 && sum != Vector::<D>::zeros() {
+                    self.gravity + sum / den
+                } else {
+                    self.gravity
+                }
+            })
+            .collect()
+    }
+
     /// Wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, eq. 27, walls at rest):
-    /// p_w = (Σ_f p_f W_wf + ρ0 g·Σ_f r_wf W_wf) / Σ_f W_wf; walls with no fluid neighbour get 0.
+    /// p_w = (Σ_f p_f W_wf + ρ0 a_w·Σ_f r_wf W_wf) / Σ_f W_wf with a_w the wall's
+    /// [`FluidCore::wall_acceleration`]; walls with no fluid neighbour get 0.
     /// With `clamp`, no less than 0 (for the symmetric gradient, where the negative hydrostatic
     /// extension above the waterline would pull); without, the hydrostatic extension, which the
     /// corrected gradient needs to stay exact at the waterline. Writes the boundary entries of `p`.
@@ -50,6 +100,7 @@ impl<const D: usize> FluidCore<D> {
         &self,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
+        wall_accel: &[Vector<D>],
         p: &mut [f64],
         clamp: bool,
     ) {
@@ -63,7 +114,7 @@ impl<const D: usize> FluidCore<D> {
                 pairs.for_each(a, |b, r_ab, r| {
                     if parts.kind[b] == Kind::Fluid {
                         let w = kernel.w(r);
-                        num += (p[b] + parts.fluid.rho0[b] * self.gravity.dot(&r_ab)) * w;
+                        num += (p[b] + parts.fluid.rho0[b] * wall_accel[a].dot(&r_ab)) * w;
                         den += w;
                     }
                 });

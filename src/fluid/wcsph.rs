@@ -139,6 +139,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
         }
         let n = parts.len();
         let kernel = pairs.kernel;
+        let wall_accel = core.wall_acceleration(parts, pairs, loads);
         let mut p: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
@@ -148,7 +149,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
                 }
             })
             .collect();
-        core.extrapolate_wall_pressure(parts, pairs, &mut p, true);
+        core.extrapolate_wall_pressure(parts, pairs, &wall_accel, &mut p, true);
         let rho: Vec<f64> = (0..n)
             .map(|a| {
                 if parts.kind[a].is_boundary() {
@@ -160,7 +161,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
             .collect();
         let rest_volume = core.rest_volumes(parts);
         let (surface, near_surface, normal) = core.free_surface(parts, pairs, &rest_volume);
-        let u_star = core.predictor(parts, pairs, loads, dt);
+        let u_star = core.predictor(parts, pairs, loads, &wall_accel, dt);
         let accel = core.symmetric_pressure_acceleration(parts, pairs, &p, &rho);
         let velocity = kick(parts, &u_star, &accel, dt);
         // Continuity with the kicked velocity uⁿ⁺¹: with uⁿ the acoustic pair (ρ, u) would be

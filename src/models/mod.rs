@@ -6,11 +6,13 @@
 //! overwrite, so any number of forces act at once.
 
 mod body_force;
+mod buoyancy;
 mod droplets;
 mod heat_sources;
 mod regions;
 
 pub use body_force::{BodyForce, BodyForceSpec};
+pub use buoyancy::Buoyancy;
 pub use droplets::{DropletSpec, Emitter};
 pub use heat_sources::{
     ArcCurrentSpec, FilmSpec, HeatLoad, HeatSource, HeatSourceSpec, IsothermSpec, Profile,
@@ -18,7 +20,44 @@ pub use heat_sources::{
 };
 pub use regions::{Region, RegionSpec, exposed, touching_isotherm};
 
-use crate::particles::Vector;
+use crate::particles::{Particles, Vector};
+use crate::setup::Material;
+
+/// The scene's force models that need no neighbours: its `[[body_forces]]` and the materials'
+/// buoyancy.
+#[derive(Debug, Clone)]
+pub struct Forces<const D: usize> {
+    body_forces: Vec<BodyForce<D>>,
+    buoyancy: Option<Buoyancy<D>>,
+}
+
+impl<const D: usize> Forces<D> {
+    /// The models of a scene with bodies named `body_names` (in their order).
+    pub fn new(
+        specs: &[BodyForceSpec],
+        body_names: &[&str],
+        materials: &[Material],
+        gravity: Vector<D>,
+    ) -> Self {
+        Forces {
+            body_forces: specs
+                .iter()
+                .map(|f| BodyForce::new(f, body_names))
+                .collect(),
+            buoyancy: Buoyancy::new(materials, gravity),
+        }
+    }
+
+    /// Adds every model's acceleration to `loads`.
+    pub fn apply(&self, parts: &Particles<D>, loads: &mut Loads<D>) {
+        for force in &self.body_forces {
+            force.apply(parts, loads);
+        }
+        if let Some(b) = &self.buoyancy {
+            b.apply(parts, loads);
+        }
+    }
+}
 
 /// The loads of one step, per particle.
 #[derive(Debug, Clone, Default)]

@@ -99,6 +99,33 @@ impl Scene {
                     "must be ≥ 0 and finite",
                 ));
             }
+            match (m.thermal_expansion, m.reference_temperature) {
+                (None, None) => {}
+                (Some(beta), Some(t0)) => {
+                    if !beta.is_finite() {
+                        return Err(SceneError::invalid(
+                            format!("materials[{i}].thermal_expansion"),
+                            beta,
+                            "must be finite",
+                        ));
+                    }
+                    positive(&format!("materials[{i}].reference_temperature"), t0)?;
+                    if self.thermal.is_none() || self.fluid.is_none() {
+                        return Err(SceneError::invalid(
+                            format!("materials[{i}].thermal_expansion"),
+                            beta,
+                            "buoyancy needs [fluid] and [thermal] tables",
+                        ));
+                    }
+                }
+                _ => {
+                    return Err(SceneError::invalid(
+                        format!("materials[{i}].thermal_expansion"),
+                        format!("{:?}", m.thermal_expansion),
+                        "give thermal_expansion and reference_temperature together",
+                    ));
+                }
+            }
             if self.materials[..i].iter().any(|o| o.name == m.name) {
                 return Err(SceneError::invalid(
                     format!("materials[{i}].name"),

@@ -16,11 +16,11 @@ use crate::dem::Dem;
 use crate::fluid::Fluid;
 use crate::geometry;
 use crate::kernel::Kernel;
-use crate::models::{BodyForce, Loads};
+use crate::models::{Forces, Loads};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::operators::Pairs;
 use crate::output::{Frame, OutputError};
-use crate::particles::Particles;
+use crate::particles::{Particles, Vector};
 use crate::scene::{Scene, SceneError};
 use crate::thermal::Thermal;
 use crate::timestep;
@@ -117,8 +117,8 @@ pub struct Simulation<const D: usize> {
     pub removed: usize,
     /// The step's loads (body forces, the DEM drag reaction) that the fluid's predictor reads.
     pub loads: Loads<D>,
-    /// The scene's `[[body_forces]]`.
-    body_forces: Vec<BodyForce<D>>,
+    /// The scene's `[[body_forces]]` and the materials' buoyancy.
+    body_forces: Forces<D>,
     /// When motion started [s]: 0 unless `time.start_after_melted` holds it (`None` while held).
     pub motion_started: Option<f64>,
     /// The scene's droplet emitter.
@@ -162,11 +162,13 @@ impl<const D: usize> Simulation<D> {
             }
         }
         let body_names: Vec<&str> = scene.bodies.iter().map(|b| b.name.as_str()).collect();
-        let body_forces = scene
-            .body_forces
-            .iter()
-            .map(|f| BodyForce::new(f, &body_names))
-            .collect();
+        let gravity = scene.gravity();
+        let body_forces = Forces::new(
+            &scene.body_forces,
+            &body_names,
+            &scene.materials,
+            Vector::<D>::from_fn(|k, _| gravity.get(k).copied().unwrap_or(0.0)),
+        );
         let dem = match &scene.dem {
             Some(spec) => {
                 let shared =
@@ -302,9 +304,7 @@ impl<const D: usize> Simulation<D> {
     /// The step's loads before any module runs: zero, plus the scene's body forces.
     fn body_loads(&mut self) {
         self.loads.reset(self.particles.len());
-        for force in &self.body_forces {
-            force.apply(&self.particles, &mut self.loads);
-        }
+        self.body_forces.apply(&self.particles, &mut self.loads);
     }
 
     /// The pressure system the fluid's scheme would solve in a step of length `dt` from the
