@@ -2,7 +2,8 @@
 //! system.
 //!
 //! Unknowns are the pressures of fluid particles off the free surface and of the wall particles
-//! (all layers) that have a fluid neighbour. Free-surface fluid particles are Dirichlet (p = 0); walls
+//! (all layers) that have a fluid neighbour. Free-surface fluid particles are Dirichlet (p = P_s,
+//! the surface pressure of a pressure load, 0 without one); walls
 //! away from the fluid take no part. Each row a is the Brookshaw/Morris Laplacian (Morris et al. 1997, eq. 10),
 //! scaled by V_a so that the matrix is symmetric (methods.md §2.3):
 //!
@@ -18,7 +19,9 @@
 //!   implicitly so the matrix stays symmetric).
 //!
 //! Rows next to the free surface also see ghosts of the fluid reflected across the local surface
-//! plane at p = −p_image ([`super::surface::planes`]), which stand for the air the support is missing.
+//! plane at p = 2 P_s − p_image ([`super::surface::planes`]; −p_image without a surface pressure),
+//! which stand for the air the support is missing. Known pressures go to the right-hand side, so
+//! the matrix is the same with or without a surface pressure.
 //!
 //! A connected group of unknowns that touches no Dirichlet particle (a closed box full of fluid)
 //! makes the matrix singular; its highest particle is pinned to p = 0, which fixes the free constant.
@@ -71,6 +74,9 @@ pub struct PpeInput<'a, const D: usize> {
     /// The acceleration the pressure balances at each wall particle (gravity and the fluid's
     /// loads, [`super::FluidCore::wall_acceleration`]).
     pub wall_acceleration: &'a [Vector<D>],
+    /// Pressure on the free surface per particle [Pa] (empty: 0): the value of its Dirichlet
+    /// rows, and of the surface plane the ghosts are reflected across.
+    pub surface_pressure: &'a [f64],
     /// Weight of the density-error term.
     pub alpha: f64,
     /// Time step.
@@ -121,6 +127,29 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             parts.kind[a] == Kind::Fluid && matches!(role[a], Role::Unknown(_))
         });
     let laplacian = |r: f64| kernel.laplacian_factor(r) / inp.laplacian_factor;
+    // The Dirichlet value of particle b: its surface pressure (0 unless a pressure load acts).
+    let dirichlet = |b: usize| {
+        if inp.surface[b] {
+            inp.surface_pressure.get(b).copied().unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    };
+    // The pressure of row a's surface plane: the Shepard mean of its surface neighbours' values.
+    let plane_pressure = |a: usize| -> f64 {
+        if inp.surface_pressure.is_empty() {
+            return 0.0;
+        }
+        let (mut sum, mut den) = (0.0, 0.0);
+        inp.pairs.for_each(a, |b, _, r| {
+            if inp.surface[b] && parts.kind[b] == Kind::Fluid {
+                let w = kernel.w(r);
+                sum += dirichlet(b) * w;
+                den += w;
+            }
+        });
+        if den > 0.0 { sum / den } else { 0.0 }
+    };
     // Weight of the ghost of particle c in the row of particle a, K = −2 V_a V_c F(|x_a − x_c'|)
     // ([`super::surface::ghost_offset`]). `d` is x_c − x_a.
     let ghost = |a: usize, c: usize, d: Vector<D>| -> f64 {
@@ -138,9 +167,14 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 return (vec![], 0.0);
             };
             let mut entries: Vec<(usize, f64)> = Vec::with_capacity(inp.pairs.nl.of(a).len() + 1);
-            // The particle's own ghost, at p = −p_a, enters the diagonal twice.
-            let mut diag = 2.0 * ghost(a, a, Vector::<D>::zeros());
+            // The particle's own ghost, at p = 2 P_s − p_a, enters the diagonal twice.
+            let own_ghost = ghost(a, a, Vector::<D>::zeros());
+            let mut diag = 2.0 * own_ghost;
             let mut wall_rhs = 0.0;
+            // Known pressures moved to the right-hand side: Dirichlet neighbours at P_b, and the
+            // ghosts at 2 P_s − p_b, P_s the surface pressure of the row's plane.
+            let p_plane = plane_pressure(a);
+            let mut known = 2.0 * own_ghost * p_plane;
             inp.pairs.for_each(a, |b, r_ab, r| {
                 if role[b] == Role::Outside || r == 0.0 {
                     return;
@@ -160,7 +194,10 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 diag += g_ab;
                 if let Role::Unknown(ib) = role[b] {
                     entries.push((ib, g_ab - k_ab));
+                } else {
+                    known += (k_ab - g_ab) * dirichlet(b);
                 }
+                known += 2.0 * g_ab * p_plane;
                 wall_rhs += k_ab * inp.rho0[a] * inp.wall_acceleration[a].dot(&r_ab);
             });
             entries.push((ia, diag));
@@ -200,8 +237,9 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                 };
                 -inp.volume[a]
                     * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * deficit / (inp.dt * inp.dt))
+                    + known
             } else {
-                wall_rhs
+                wall_rhs + known
             };
             (entries, rhs)
         })

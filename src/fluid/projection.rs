@@ -122,7 +122,14 @@ impl<const D: usize> PressureScheme<D> for Projection {
         let t_solve = t1.elapsed().as_secs_f64();
 
         let t2 = Instant::now();
-        parts.p.iter_mut().for_each(|v| *v = 0.0);
+        // Dirichlet rows at their surface pressure (0 unless a pressure load acts).
+        for (a, v) in parts.p.iter_mut().enumerate() {
+            *v = if prep.surface[a] {
+                loads.surface_pressure.get(a).copied().unwrap_or(0.0)
+            } else {
+                0.0
+            };
+        }
         for (i, &a) in sys.particle_of.iter().enumerate() {
             parts.p[a] = p[i];
         }
@@ -258,6 +265,7 @@ impl Projection {
             div_u: &div_u,
             rho0: &parts.fluid.rho0,
             wall_acceleration: &wall_accel,
+            surface_pressure: &loads.surface_pressure,
             alpha: self.alpha,
             dt,
             laplacian_factor: core.laplacian_factor,

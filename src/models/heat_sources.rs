@@ -11,7 +11,8 @@
 //! Every particle's face area is S = Δx^(D−1) (the lattice face; the papers do not say which
 //! area their S is).
 
-use super::{Loads, Region, exposed};
+use super::selection::{Selection, Selector};
+use super::{Loads, Region};
 use crate::operators::Pairs;
 use crate::particles::{Particles, Vector};
 use crate::setup::{Material, SceneError};
@@ -49,20 +50,6 @@ impl HeatLoad {
     }
 }
 
-/// Which particles a source acts on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Selection {
-    /// Inside the region.
-    Inside,
-    /// On the region's one-spacing surface shell (outside it, inside it grown by Δx).
-    Shell,
-    /// Exposed to the outside, within the region grown by Δx.
-    Exposed,
-    /// Below the isotherm's temperature, touching a particle at or above it.
-    Isotherm,
-}
-
 /// A reference temperature: constant, or `[[r, T], …]` against the horizontal distance r from
 /// the region's axis (linear in between, held beyond the ends).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -75,7 +62,27 @@ pub enum Profile {
 }
 
 impl Profile {
-    /// The temperature at distance `r` from the axis.
+    /// Checks a constant or a table of [r, v] with r ≥ 0 ascending: every value finite and > 0
+    /// (≥ 0 with `zero_allowed`).
+    pub fn check(&self, zero_allowed: bool) -> Result<(), String> {
+        let fine = |v: f64| v.is_finite() && (v > 0.0 || (zero_allowed && v == 0.0));
+        match self {
+            Profile::Constant(v) if fine(*v) => Ok(()),
+            Profile::Constant(_) => Err("must be finite and positive".into()),
+            Profile::Table(pts) => {
+                if pts.is_empty()
+                    || pts.iter().any(|p| !(fine(p[1]) && p[0] >= 0.0))
+                    || pts.windows(2).any(|w| w[1][0] <= w[0][0])
+                {
+                    Err("a table of [r, value] with r >= 0 ascending and positive values".into())
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    /// The value at distance `r` from the axis.
     pub fn at(&self, r: f64) -> f64 {
         match self {
             Profile::Constant(t) => *t,
@@ -208,52 +215,16 @@ impl HeatSourceSpec {
                 Err(SceneError::invalid(key(k), v, "must be > 0 and finite"))
             }
         };
-        if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_')
-        {
-            return Err(SceneError::invalid(
-                key("name"),
-                &self.name,
-                "must be a non-empty name of letters, digits and _",
-            ));
-        }
-        match (&self.region, self.select) {
-            (None, Selection::Isotherm) => {}
-            (Some(r), Selection::Isotherm) => {
-                return Err(SceneError::invalid(
-                    key("region"),
-                    r,
-                    "an isotherm selection takes no region",
-                ));
-            }
-            (None, _) => {
-                return Err(SceneError::invalid(
-                    key("region"),
-                    "none",
-                    "inside, shell and exposed need a region",
-                ));
-            }
-            (Some(r), _) if !regions.contains(r) => {
-                return Err(SceneError::invalid(
-                    key("region"),
-                    r,
-                    "must name a [[regions]] entry",
-                ));
-            }
-            _ => {}
-        }
-        for m in &self.materials {
-            if !materials.iter().any(|x| &x.name == m) {
-                return Err(SceneError::invalid(
-                    key("materials"),
-                    m,
-                    "must name a [[materials]] entry",
-                ));
-            }
-        }
+        check_name(&format!("heat_sources[{i}]"), &self.name)?;
+        Selector::validate(
+            &format!("heat_sources[{i}]"),
+            self.select,
+            self.region.as_ref(),
+            &self.materials,
+            regions,
+            materials,
+            true,
+        )?;
         if !(self.power >= 0.0 && self.power.is_finite()) {
             return Err(SceneError::invalid(
                 key("power"),
@@ -286,21 +257,9 @@ impl HeatSourceSpec {
                     ));
                 }
             }
-            match &f.temperature {
-                Profile::Constant(t) => positive("film.temperature", *t)?,
-                Profile::Table(pts) => {
-                    if pts.is_empty()
-                        || pts.iter().any(|p| !(p[1] > 0.0 && p[0] >= 0.0))
-                        || pts.windows(2).any(|w| w[1][0] <= w[0][0])
-                    {
-                        return Err(SceneError::invalid(
-                            key("film.temperature"),
-                            format!("{pts:?}"),
-                            "a table of [r, T] with r >= 0 ascending and T > 0",
-                        ));
-                    }
-                }
-            }
+            f.temperature.check(false).map_err(|why| {
+                SceneError::invalid(key("film.temperature"), format!("{:?}", f.temperature), why)
+            })?;
         }
         if let Some(c) = &self.arc_current {
             positive("arc_current.current", c.current)?;
@@ -348,10 +307,7 @@ pub struct SourceReport {
 #[derive(Debug, Clone)]
 pub struct HeatSource {
     spec: HeatSourceSpec,
-    /// Index of its region in the run's regions.
-    region: Option<usize>,
-    /// Per scene material: the source acts on it.
-    on_material: Vec<bool>,
+    selector: Selector,
     ambient: f64,
 }
 
@@ -365,14 +321,13 @@ impl HeatSource {
         ambient: f64,
     ) -> Self {
         HeatSource {
-            region: spec
-                .region
-                .as_ref()
-                .and_then(|r| regions.iter().position(|n| n == r)),
-            on_material: materials
-                .iter()
-                .map(|m| spec.materials.is_empty() || spec.materials.contains(&m.name))
-                .collect(),
+            selector: Selector::new(
+                spec.select,
+                spec.region.as_ref(),
+                &spec.materials,
+                regions,
+                materials,
+            ),
             ambient: spec.ambient.unwrap_or(ambient),
             spec: spec.clone(),
         }
@@ -388,12 +343,7 @@ impl HeatSource {
         let th = &parts.thermal;
         ids.into_iter()
             .filter(|&a| {
-                th.active.get(a).copied().unwrap_or(false)
-                    && self
-                        .on_material
-                        .get(parts.material[a] as usize)
-                        .copied()
-                        .unwrap_or(false)
+                th.active.get(a).copied().unwrap_or(false) && self.selector.takes(parts, a)
             })
             .collect()
     }
@@ -409,25 +359,11 @@ impl HeatSource {
         conductivity: &dyn Fn(usize) -> f64,
         loads: &mut Loads<D>,
     ) -> SourceReport {
-        let region = self.region.and_then(|r| regions.get(r));
-        let selected = match (self.spec.select, region) {
-            (Selection::Inside, Some((reg, off))) => reg.inside(parts, off, dx),
-            (Selection::Shell, Some((reg, off))) => reg.shell(parts, off, dx, dx),
-            (Selection::Exposed, Some((reg, off))) => {
-                let near = reg.within(parts, off, dx, dx);
-                exposed(parts, pairs, dx)
-                    .into_iter()
-                    .filter(|&a| near[a])
-                    .collect()
-            }
-            (Selection::Isotherm, _) => match &self.spec.isotherm {
-                Some(iso) => {
-                    return self.isotherm(parts, pairs, iso, dx, loads);
-                }
-                None => Vec::new(),
-            },
-            _ => Vec::new(),
-        };
+        let region = self.selector.region(regions);
+        if let (Selection::Isotherm, Some(iso)) = (self.selector.selection(), &self.spec.isotherm) {
+            return self.isotherm(parts, pairs, iso, dx, loads);
+        }
+        let selected = self.selector.select(parts, pairs, regions, dx);
         let selected = self.narrow(parts, selected);
         if selected.is_empty() {
             return SourceReport::default();
@@ -541,4 +477,17 @@ impl HeatSource {
 /// exp(−r²/2σ²).
 fn gaussian(r: f64, sigma: f64) -> f64 {
     (-r * r / (2.0 * sigma * sigma)).exp()
+}
+
+/// Checks a model entry's name (letters, digits and _; it keys the diagnostics); `key` names the
+/// entry.
+pub(super) fn check_name(key: &str, name: &str) -> Result<(), SceneError> {
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(SceneError::invalid(
+            format!("{key}.name"),
+            name,
+            "must be a non-empty name of letters, digits and _",
+        ));
+    }
+    Ok(())
 }

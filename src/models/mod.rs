@@ -9,16 +9,20 @@ mod body_force;
 mod buoyancy;
 mod droplets;
 mod heat_sources;
+mod pressure_loads;
 mod regions;
+mod selection;
 
 pub use body_force::{BodyForce, BodyForceSpec};
 pub use buoyancy::Buoyancy;
 pub use droplets::{DropletSpec, Emitter};
 pub use heat_sources::{
     ArcCurrentSpec, FilmSpec, HeatLoad, HeatSource, HeatSourceSpec, IsothermSpec, Profile,
-    Selection, SourceReport,
+    SourceReport,
 };
+pub use pressure_loads::{PressureLoad, PressureLoadSpec, PressureReport, PushDirection};
 pub use regions::{Region, RegionSpec, exposed, touching_isotherm};
+pub use selection::{Selection, Selector};
 
 use crate::particles::{Particles, Vector};
 use crate::setup::Material;
@@ -66,6 +70,9 @@ pub struct Loads<const D: usize> {
     pub acceleration: Vec<Vector<D>>,
     /// Heat [`HeatLoad`] per particle for the thermal step (empty when no source acts).
     pub heat: Vec<HeatLoad>,
+    /// Pressure [Pa] on the fluid's free surface per particle: the Dirichlet value of the
+    /// projection's free-surface rows (empty when none acts).
+    pub surface_pressure: Vec<f64>,
 }
 
 impl<const D: usize> Loads<D> {
@@ -74,6 +81,18 @@ impl<const D: usize> Loads<D> {
         self.acceleration.clear();
         self.acceleration.resize(n, Vector::<D>::zeros());
         self.heat.clear();
+        self.surface_pressure.clear();
+    }
+
+    /// Adds `p` [Pa] to particle `a`'s surface pressure (the column grows to the acceleration's
+    /// length on first use).
+    pub fn add_surface_pressure(&mut self, a: usize, p: f64) {
+        if self.surface_pressure.len() < self.acceleration.len() {
+            self.surface_pressure.resize(self.acceleration.len(), 0.0);
+        }
+        if let Some(sum) = self.surface_pressure.get_mut(a) {
+            *sum += p;
+        }
     }
 
     /// Adds `load` to particle `a`'s heat load (the heat column grows to the acceleration's

@@ -168,16 +168,23 @@ impl<const D: usize> Region<D> {
     /// its centre — a ball's or half-ellipsoid's centre, a cylinder's base, a box's middle —
     /// displaced by `offset` [m]: the radius of the papers' radial profiles about the arc.
     pub fn axis_distance(&self, x: &Vector<D>, offset: &Vector<D>) -> f64 {
-        let centre: Vec<f64> = match &self.shape {
+        let centre = self.centre();
+        (0..D - 1)
+            .map(|k| (x[k] - offset[k] - centre[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The region's centre at the start: a ball's or half-ellipsoid's centre (the centre of the
+    /// heat source of Komen et al. 2018, Eq. 7–8), a cylinder's base, a box's middle.
+    pub fn centre(&self) -> Vector<D> {
+        let c: Vec<f64> = match &self.shape {
             Shape::Ball { centre, .. } | Shape::HalfEllipsoid { centre, .. } => centre.clone(),
             Shape::Cylinder { base, .. } => base.clone(),
             Shape::Box { min, max } => min.iter().zip(max).map(|(a, b)| 0.5 * (a + b)).collect(),
             _ => vec![0.0; D],
         };
-        (0..D - 1)
-            .map(|k| (x[k] - offset[k] - centre[k]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        Vector::<D>::from_fn(|k, _| c.get(k).copied().unwrap_or(0.0))
     }
 }
 

@@ -70,6 +70,9 @@ pub struct Scene {
     /// Heat sources on selected particles ([`crate::models::HeatSourceSpec`]; needs `[thermal]`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub heat_sources: Vec<crate::models::HeatSourceSpec>,
+    /// Pressure on selected particles ([`crate::models::PressureLoadSpec`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pressure_loads: Vec<crate::models::PressureLoadSpec>,
     /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplets: Option<crate::models::DropletSpec>,

@@ -280,6 +280,16 @@ impl Scene {
                 ));
             }
         }
+        for (i, l) in self.pressure_loads.iter().enumerate() {
+            l.validate(i, &region_names, &self.materials)?;
+            if self.pressure_loads[..i].iter().any(|o| o.name == l.name) {
+                return Err(SceneError::invalid(
+                    format!("pressure_loads[{i}].name"),
+                    &l.name,
+                    "pressure load names must be unique",
+                ));
+            }
+        }
         if let Some(d) = &self.droplets {
             d.validate(&self.bodies)?;
             if d.temperature.is_some() && self.thermal.is_none() {

@@ -125,8 +125,9 @@ pub struct Simulation<const D: usize> {
     pub emitter: Option<crate::models::Emitter>,
     /// The scene's regions.
     pub regions: Vec<crate::models::Region<D>>,
-    /// The scene's heat sources.
+    /// The scene's heat sources and pressure loads.
     heat_sources: Vec<crate::models::HeatSource>,
+    pressure_loads: Vec<crate::models::PressureLoad>,
     /// Particles appended during the run ([`Simulation::append`]).
     pub appended: usize,
     /// Their enthalpy Σ m h when appended [J (per metre in 2-D)]: heat advected into the run.
@@ -228,6 +229,7 @@ impl<const D: usize> Simulation<D> {
             emitter: droplet_emitter,
             regions,
             heat_sources: sources::heat_sources(&scene),
+            pressure_loads: sources::pressure_loads(&scene),
             scene,
         })
     }
@@ -352,6 +354,17 @@ impl<const D: usize> Simulation<D> {
         };
         // Before a start trigger fires only heat flows: no grain, fluid or driven body moves.
         let moving = self.motion_started.is_some();
+        sources::apply_pressure_loads(
+            &self.pressure_loads,
+            &self.particles,
+            &pairs,
+            &self.regions,
+            self.motion_started.map_or(0.0, |s| self.t - s),
+            self.scene.dx,
+            &mut self.loads,
+            self.dem.as_mut(),
+            &mut record,
+        );
         if let Some(dem) = self.dem.as_mut().filter(|_| moving) {
             let report = match &self.fluid {
                 // Two-way coupling: the grains' drag reaction is a load on the fluid.

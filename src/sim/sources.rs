@@ -2,8 +2,10 @@
 //! `[[heat_sources]]` and applied at the start of each step, before the thermal step reads them.
 
 use super::StepRecord;
-use crate::models::{HeatSource, Loads, Region};
+use crate::dem::Dem;
+use crate::models::{HeatSource, Loads, PressureLoad, Region};
 use crate::operators::Pairs;
+use crate::particles::Kind;
 use crate::particles::{Particles, Vector};
 use crate::scene::Scene;
 use crate::thermal::Thermal;
@@ -19,6 +21,66 @@ pub(super) fn heat_sources(scene: &Scene) -> Vec<HeatSource> {
         .iter()
         .map(|s| HeatSource::new(s, &regions, &scene.materials, thermal.ambient))
         .collect()
+}
+
+/// The scene's pressure loads.
+pub(super) fn pressure_loads(scene: &Scene) -> Vec<PressureLoad> {
+    let regions: Vec<String> = scene.regions.iter().map(|r| r.name.clone()).collect();
+    scene
+        .pressure_loads
+        .iter()
+        .map(|s| PressureLoad::new(s, &regions, &scene.materials))
+        .collect()
+}
+
+/// The run's regions with their offsets after `moving` seconds of motion.
+fn placed<const D: usize>(regions: &[Region<D>], moving: f64) -> Vec<(&Region<D>, Vector<D>)> {
+    regions.iter().map(|r| (r, r.offset(moving))).collect()
+}
+
+/// Adds every pressure load's acceleration to `loads`, its count and total force to the step's
+/// record (`pressure_<name>_count`, `pressure_<name>_force` [N]), and hands the grains' loads to
+/// the DEM as its external force (F = m a, every sub-step).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn apply_pressure_loads<const D: usize>(
+    pressure: &[PressureLoad],
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    regions: &[Region<D>],
+    moving: f64,
+    dx: f64,
+    loads: &mut Loads<D>,
+    dem: Option<&mut Dem<D>>,
+    record: &mut StepRecord,
+) {
+    if pressure.is_empty() {
+        return;
+    }
+    let at = placed(regions, moving);
+    for load in pressure {
+        let report = load.apply(parts, pairs, &at, dx, loads);
+        let name = load.name();
+        record
+            .sources
+            .insert(format!("pressure_{name}_count"), report.count as f64);
+        record
+            .sources
+            .insert(format!("pressure_{name}_force"), report.force);
+    }
+    if let Some(dem) = dem {
+        for (a, f) in dem.external_force.iter_mut().enumerate() {
+            *f = if parts.kind[a] == Kind::Grain {
+                loads
+                    .acceleration
+                    .get(a)
+                    .copied()
+                    .unwrap_or(Vector::<D>::zeros())
+                    * parts.mass[a]
+            } else {
+                Vector::<D>::zeros()
+            };
+        }
+    }
 }
 
 /// Everything the sources read at the start of a step.
@@ -43,11 +105,7 @@ pub(super) fn apply_heat_sources<const D: usize>(
     if sources.is_empty() {
         return;
     }
-    let placed: Vec<(&Region<D>, Vector<D>)> = input
-        .regions
-        .iter()
-        .map(|r| (r, r.offset(input.moving)))
-        .collect();
+    let placed = placed(input.regions, input.moving);
     let conductivity = |a: usize| input.thermal.conductivity_now(input.parts, a);
     for source in sources {
         let report = source.apply(
