@@ -158,3 +158,95 @@ solver = "cholesky"
     assert!((floor / expected - 1.0).abs() < 0.01, "floor {floor} Pa");
     assert!(fastest < 1e-3 * (9.81f64 * 0.1).sqrt(), "{fastest} m/s");
 }
+
+/// A Gaussian pressure P(x) = P₀ exp(−(x − x₀)²/2σ²) on still water (the arc's pressure on a
+/// pool): at rest the free surface is an isobar, so it sinks by P/(ρg) under the load and rises
+/// elsewhere to keep the volume, η(x) = −(P(x) − P̄)/(ρg). P₀ = 98.1 Pa gives a 10 mm (2 Δx)
+/// dimple over σ = 20 mm; a viscous liquid (ν = 6e-3 m²/s) settles it within 3 s. Every
+/// free-surface particle (its centre + Δx/2) lies on η at its own x within 1 % of P₀/(ρg) (the
+/// 1 % of the hydrostatic checks).
+#[test]
+fn a_gaussian_surface_pressure_presses_an_isobar_dimple() {
+    let sigma: f64 = 0.02;
+    let table: Vec<String> = (0..=40)
+        .map(|i| {
+            let r = i as f64 * 0.0025;
+            format!("[{r}, {}]", 98.1 * (-r * r / (2.0 * sigma * sigma)).exp())
+        })
+        .collect();
+    let text = format!(
+        r#"
+dim = 2
+dx = 0.005
+kernel = "wendland_c2"
+h_over_dx = 1.3
+gravity = [0.0, -9.81]
+[domain]
+min = [0.0, -0.02]
+max = [0.2, 0.3]
+periodic = [true, false]
+[time]
+t_end = 3.0
+output_interval = 3.0
+cfl = 0.2
+[[materials]]
+name = "melt"
+density = 1000.0
+viscosity = 6.0
+[[bodies]]
+name = "melt"
+kind = "fluid"
+material = "melt"
+shape = {{ type = "box", min = [0.0, 0.0], max = [0.2, 0.1] }}
+[[bodies]]
+name = "floor"
+kind = "wall"
+material = "melt"
+shape = {{ type = "box", min = [0.0, -0.015], max = [0.2, 0.0] }}
+[[regions]]
+name = "arc"
+shape = {{ type = "box", min = [0.0, 0.07], max = [0.2, 0.2] }}
+[[pressure_loads]]
+name = "arc"
+select = "exposed"
+region = "arc"
+pressure = [{}]
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+"#,
+        table.join(", ")
+    );
+    let mut sim = Simulation::<2>::new(scene(&text)).unwrap();
+    while sim.t < 3.0 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+    }
+    let p = &sim.particles;
+    let pressure = |x: f64| {
+        let r = ((x - 0.1 + 0.1).rem_euclid(0.2) - 0.1).abs();
+        98.1 * (-r * r / (2.0 * sigma * sigma)).exp()
+    };
+    let mean_p = (0..400)
+        .map(|i| pressure((i as f64 + 0.5) * 0.0005))
+        .sum::<f64>()
+        / 400.0;
+    // Each free-surface particle's height + Δx/2 against the isobar at its own x.
+    let exact = |x: f64| -(pressure(x) - mean_p) / (1000.0 * 9.81);
+    let (mut worst, mut deepest, mut n) = (0.0f64, 0.0f64, 0);
+    for a in (0..p.len()).filter(|&a| p.kind[a] == Kind::Fluid && p.fluid.surface[a]) {
+        let eta = p.x[a][1] + 0.0025 - 0.1;
+        worst = worst.max((eta - exact(p.x[a][0])).abs());
+        n += 1;
+        deepest = deepest.min(eta);
+    }
+    let depth = 98.1 / (1000.0 * 9.81);
+    let fastest = p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    println!(
+        "Gaussian surface pressure: deepest surface particle at η {:.3} mm; largest error of {n} surface particles {:.3} mm = {:.2} % of P0/(ρg); fastest {fastest:.1e} m/s",
+        deepest * 1e3,
+        worst * 1e3,
+        100.0 * worst / depth
+    );
+    assert!(deepest < -0.6 * depth, "no dimple ({deepest} m)");
+    assert!(worst < 0.01 * depth, "surface error {worst}");
+}
