@@ -121,7 +121,8 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             particle_of.push(a);
         }
     }
-    let pinned = pin_floating_groups(parts, inp.pairs, &mut role, &particle_of);
+    let floating = floating_groups(parts, inp.pairs, &role, &particle_of);
+    let pinned = floating.len();
     let planes =
         super::surface::planes(parts, inp.pairs, inp.surface, inp.normal, inp.volume, |a| {
             parts.kind[a] == Kind::Fluid && matches!(role[a], Role::Unknown(_))
@@ -163,7 +164,6 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         .with_min_len(256)
         .map(|&a| {
             let Role::Unknown(ia) = role[a] else {
-                // Pinned: identity row.
                 return (vec![], 0.0);
             };
             let mut entries: Vec<(usize, f64)> = Vec::with_capacity(inp.pairs.nl.of(a).len() + 1);
@@ -244,7 +244,8 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             (entries, rhs)
         })
         .collect();
-    let (rows, b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
+    let (mut rows, mut b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
+    pin(&floating, &mut rows, &mut b);
     let a = crate::linalg::csr_from_rows(rows.into_iter());
     PpeSystem {
         a,
@@ -254,16 +255,22 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
     }
 }
 
-/// Finds connected groups of unknowns with no Dirichlet neighbour and pins the highest particle of
-/// each (its role becomes Dirichlet while it keeps its unknown slot, filled by an identity row).
-fn pin_floating_groups<const D: usize>(
+/// A connected group of unknowns with no Dirichlet neighbour (a closed box full of fluid): its
+/// unknowns, and the one pinned to p = 0 (the highest particle's).
+struct Floating {
+    members: Vec<usize>,
+    pinned: usize,
+}
+
+/// Finds the connected groups of unknowns with no Dirichlet neighbour.
+fn floating_groups<const D: usize>(
     parts: &Particles<D>,
     pairs: &Pairs<D>,
-    role: &mut [Role],
+    role: &[Role],
     particle_of: &[usize],
-) -> usize {
+) -> Vec<Floating> {
     let mut group = vec![usize::MAX; particle_of.len()];
-    let mut pinned = 0;
+    let mut found = Vec::new();
     let mut stack = Vec::new();
     for start in 0..particle_of.len() {
         if group[start] != usize::MAX {
@@ -272,11 +279,13 @@ fn pin_floating_groups<const D: usize>(
         group[start] = start;
         stack.push(start);
         let mut touches_dirichlet = false;
-        let mut highest = particle_of[start];
+        let mut members = Vec::new();
+        let mut highest = start;
         while let Some(i) = stack.pop() {
+            members.push(i);
             let a = particle_of[i];
-            if parts.x[a][D - 1] > parts.x[highest][D - 1] {
-                highest = a;
+            if parts.x[a][D - 1] > parts.x[particle_of[highest]][D - 1] {
+                highest = i;
             }
             for &b in pairs.nl.of(a) {
                 match role[b as usize] {
@@ -290,9 +299,31 @@ fn pin_floating_groups<const D: usize>(
             }
         }
         if !touches_dirichlet {
-            role[highest] = Role::Dirichlet;
-            pinned += 1;
+            found.push(Floating {
+                members,
+                pinned: highest,
+            });
         }
     }
-    pinned
+    found
+}
+
+/// Fixes the free constant of each floating group. Its rows annihilate constants (Neumann walls
+/// and interior Laplacian rows sum to zero) and the matrix is symmetric, so the system has a
+/// solution only if the group's right-hand side sums to zero: the discrete sources of a closed
+/// box need not (its walls' Neumann rows and its fluid's ∇·u* are separate discretisations), so
+/// their mean is removed from every row (the least-squares compatible system), and then one
+/// unknown is pinned to 0: identity row, its column dropped from the others (it multiplies 0).
+/// Pinning without the first part put the whole mismatch on the pinned particle: a pinched liquid
+/// column spun up to 6 cm/s around it in one step.
+fn pin(floating: &[Floating], rows: &mut [Vec<(usize, f64)>], b: &mut [f64]) {
+    for g in floating {
+        let mean = g.members.iter().map(|&i| b[i]).sum::<f64>() / g.members.len() as f64;
+        for &i in &g.members {
+            b[i] -= mean;
+            rows[i].retain(|&(j, _)| j != g.pinned);
+        }
+        rows[g.pinned].clear();
+        b[g.pinned] = 0.0;
+    }
 }
