@@ -9,6 +9,7 @@ mod body_force;
 mod buoyancy;
 mod droplets;
 mod heat_sources;
+mod lorentz;
 mod pressure_loads;
 mod regions;
 mod selection;
@@ -20,6 +21,7 @@ pub use heat_sources::{
     ArcCurrentSpec, FilmSpec, HeatLoad, HeatSource, HeatSourceSpec, IsothermSpec, Profile,
     SourceReport,
 };
+pub use lorentz::{CurrentField, CurrentShape, Lorentz, LorentzSpec, MU_0, bessel_j, kou_sun};
 pub use pressure_loads::{PressureLoad, PressureLoadSpec, PressureReport, PushDirection};
 pub use regions::{Region, RegionSpec, exposed, touching_isotherm};
 pub use selection::{Selection, Selector};

@@ -73,6 +73,9 @@ pub struct Scene {
     /// Pressure on selected particles ([`crate::models::PressureLoadSpec`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pressure_loads: Vec<crate::models::PressureLoadSpec>,
+    /// The Lorentz force of an arc current on the melt ([`crate::models::LorentzSpec`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lorentz: Option<crate::models::LorentzSpec>,
     /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplets: Option<crate::models::DropletSpec>,

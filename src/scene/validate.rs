@@ -290,6 +290,16 @@ impl Scene {
                 ));
             }
         }
+        if let Some(l) = &self.lorentz {
+            l.validate(&region_names, &self.materials, self.dim)?;
+            if self.fluid.is_none() {
+                return Err(SceneError::invalid(
+                    "lorentz",
+                    &l.region,
+                    "the Lorentz force acts on fluid: the scene needs a [fluid] table",
+                ));
+            }
+        }
         if let Some(d) = &self.droplets {
             d.validate(&self.bodies)?;
             if d.temperature.is_some() && self.thermal.is_none() {

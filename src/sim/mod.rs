@@ -129,6 +129,7 @@ pub struct Simulation<const D: usize> {
     /// The scene's heat sources and pressure loads.
     heat_sources: Vec<crate::models::HeatSource>,
     pressure_loads: Vec<crate::models::PressureLoad>,
+    lorentz: Option<crate::models::Lorentz>,
     /// Particles appended during the run ([`Simulation::append`]).
     pub appended: usize,
     /// Their enthalpy Σ m h when appended [J (per metre in 2-D)]: heat advected into the run.
@@ -231,6 +232,7 @@ impl<const D: usize> Simulation<D> {
             regions,
             heat_sources: sources::heat_sources(&scene),
             pressure_loads: sources::pressure_loads(&scene),
+            lorentz: sources::lorentz(&scene),
             scene,
         })
     }
@@ -355,8 +357,9 @@ impl<const D: usize> Simulation<D> {
         };
         // Before a start trigger fires only heat flows: no grain, fluid or driven body moves.
         let moving = self.motion_started.is_some();
-        sources::apply_pressure_loads(
+        sources::apply_force_models(
             &self.pressure_loads,
+            self.lorentz.as_ref(),
             &self.particles,
             &pairs,
             &self.regions,

@@ -3,7 +3,7 @@
 
 use super::StepRecord;
 use crate::dem::Dem;
-use crate::models::{HeatSource, Loads, PressureLoad, Region};
+use crate::models::{HeatSource, Loads, Lorentz, PressureLoad, Region};
 use crate::operators::Pairs;
 use crate::particles::Kind;
 use crate::particles::{Particles, Vector};
@@ -33,17 +33,32 @@ pub(super) fn pressure_loads(scene: &Scene) -> Vec<PressureLoad> {
         .collect()
 }
 
+/// The scene's Lorentz force, its current tabulated across the domain's horizontal extent.
+pub(super) fn lorentz(scene: &Scene) -> Option<Lorentz> {
+    let regions: Vec<String> = scene.regions.iter().map(|r| r.name.clone()).collect();
+    let d = &scene.domain;
+    let reach = (0..scene.dim.saturating_sub(1))
+        .map(|k| (d.max[k] - d.min[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    scene
+        .lorentz
+        .as_ref()
+        .map(|l| Lorentz::new(l, &regions, &scene.materials, reach))
+}
+
 /// The run's regions with their offsets after `moving` seconds of motion.
 fn placed<const D: usize>(regions: &[Region<D>], moving: f64) -> Vec<(&Region<D>, Vector<D>)> {
     regions.iter().map(|r| (r, r.offset(moving))).collect()
 }
 
-/// Adds every pressure load's acceleration to `loads`, its count and total force to the step's
+/// Adds the Lorentz force and every pressure load's acceleration to `loads`, its count and total force to the step's
 /// record (`pressure_<name>_count`, `pressure_<name>_force` [N]), and hands the grains' loads to
 /// the DEM as its external force (F = m a, every sub-step).
 #[allow(clippy::too_many_arguments)]
-pub(super) fn apply_pressure_loads<const D: usize>(
+pub(super) fn apply_force_models<const D: usize>(
     pressure: &[PressureLoad],
+    lorentz: Option<&Lorentz>,
     parts: &Particles<D>,
     pairs: &Pairs<D>,
     regions: &[Region<D>],
@@ -53,10 +68,13 @@ pub(super) fn apply_pressure_loads<const D: usize>(
     dem: Option<&mut Dem<D>>,
     record: &mut StepRecord,
 ) {
-    if pressure.is_empty() {
+    if pressure.is_empty() && lorentz.is_none() {
         return;
     }
     let at = placed(regions, moving);
+    if let Some(l) = lorentz {
+        l.apply(parts, &at, loads);
+    }
     for load in pressure {
         let report = load.apply(parts, pairs, &at, dx, loads);
         let name = load.name();
