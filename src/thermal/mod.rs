@@ -335,7 +335,15 @@ impl<const D: usize> Thermal<D> {
         let t_start = Instant::now();
         let n = parts.len();
         let theta = self.spec.theta;
-        let volume: Vec<f64> = (0..n).map(|a| parts.volume(a)).collect();
+        // Rest volumes m/ρ0 for fluid particles, as the fluid's own operators use: the summation
+        // density of a free-surface row is cut (0.6–0.8 ρ0), and m/ρ made its pairs conduct up to
+        // (ρ0/ρ)² ≈ 2× faster than the same particles as a solid.
+        let volume: Vec<f64> = (0..n)
+            .map(|a| match parts.fluid.rho0.get(a) {
+                Some(rho0) if parts.kind[a] == Kind::Fluid => parts.mass[a] / rho0,
+                _ => parts.volume(a),
+            })
+            .collect();
         let (terms, loads) = self.terms(parts, pairs, &volume, heat);
         let unknowns: Vec<usize> = (0..n)
             .filter(|&a| parts.thermal.active[a] && !parts.thermal.fixed[a])
