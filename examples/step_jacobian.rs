@@ -5,7 +5,8 @@
 //!
 //! `cargo run --release --example step_jacobian -- SCENE.toml [--set key=value ...]` (2-D scenes; e.g.
 //! `cases/tank_periodic_2d.toml --set fluid.shifting=false`: shifting scales with |u| and has no
-//! derivative at rest). `STEP_JACOBIAN_BLOCK=1` also prints the row-uniform vertical block.
+//! derivative at rest). `STEP_JACOBIAN_BLOCK=1` also prints the row-uniform vertical block;
+//! `STEP_JACOBIAN_SHOW=N` lists the N largest eigenvalues (default 6).
 
 use anyhow::{Context, Result};
 use faer::Mat;
@@ -125,7 +126,11 @@ fn main() -> Result<()> {
     let modulus = |k: usize| s[k].norm();
     order.sort_by(|&a, &b| modulus(b).total_cmp(&modulus(a)));
     println!("largest |λ| (growth per second = ln|λ|/dt):");
-    for &k in order.iter().take(6) {
+    let shown: usize = std::env::var("STEP_JACOBIAN_SHOW")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(6);
+    for &k in order.iter().take(shown) {
         println!(
             "  λ = {:+.8} {:+.8}i   |λ| = {:.8}   rate = {:+.3} /s",
             s[k].re,
