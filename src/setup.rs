@@ -407,3 +407,18 @@ pub fn vector(key: &str, v: &[f64], dim: usize) -> Result<(), SceneError> {
     }
     Ok(())
 }
+
+/// The value of a scene table `[[x, y], …]` (x ascending, at least one point) at `x`: linear
+/// between points, held at the end values beyond them.
+pub fn piecewise_linear(points: &[[f64; 2]], x: f64) -> f64 {
+    let (first, last) = (points[0], points[points.len() - 1]);
+    if x <= first[0] {
+        return first[1];
+    }
+    if x >= last[0] {
+        return last[1];
+    }
+    let i = points.partition_point(|p| p[0] <= x).max(1);
+    let (a, b) = (points[i - 1], points[i]);
+    a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
+}

@@ -19,7 +19,7 @@ use crate::setup::{Material, SceneError};
 use serde::{Deserialize, Serialize};
 
 /// Stefan–Boltzmann constant σ [W/(m²·K⁴)] (CODATA 2018, exact).
-const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
+pub const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
 /// Boltzmann constant over the elementary charge, k_B/e [V/K] (CODATA 2018, exact).
 const BOLTZMANN_PER_CHARGE: f64 = 8.617_333_262e-5;
 /// Reach of "touching" an isotherm, in spacings: the nearest lattice neighbours and their
@@ -86,18 +86,7 @@ impl Profile {
     pub fn at(&self, r: f64) -> f64 {
         match self {
             Profile::Constant(t) => *t,
-            Profile::Table(pts) => {
-                let (first, last) = (pts[0], pts[pts.len() - 1]);
-                if r <= first[0] {
-                    return first[1];
-                }
-                if r >= last[0] {
-                    return last[1];
-                }
-                let i = pts.partition_point(|p| p[0] <= r).max(1);
-                let (a, b) = (pts[i - 1], pts[i]);
-                a[1] + (b[1] - a[1]) * (r - a[0]) / (b[0] - a[0])
-            }
+            Profile::Table(pts) => crate::setup::piecewise_linear(pts, r),
         }
     }
 }
@@ -215,7 +204,7 @@ impl HeatSourceSpec {
                 Err(SceneError::invalid(key(k), v, "must be > 0 and finite"))
             }
         };
-        check_name(&format!("heat_sources[{i}]"), &self.name)?;
+        super::selection::check_name(&format!("heat_sources[{i}]"), &self.name)?;
         Selector::validate(
             &format!("heat_sources[{i}]"),
             self.select,
@@ -477,17 +466,4 @@ impl HeatSource {
 /// exp(−r²/2σ²).
 fn gaussian(r: f64, sigma: f64) -> f64 {
     (-r * r / (2.0 * sigma * sigma)).exp()
-}
-
-/// Checks a model entry's name (letters, digits and _; it keys the diagnostics); `key` names the
-/// entry.
-pub(super) fn check_name(key: &str, name: &str) -> Result<(), SceneError> {
-    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(SceneError::invalid(
-            format!("{key}.name"),
-            name,
-            "must be a non-empty name of letters, digits and _",
-        ));
-    }
-    Ok(())
 }

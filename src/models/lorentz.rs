@@ -232,8 +232,8 @@ fn kou_sun_integrands(sigma: f64, c: f64, depth: f64, l: f64, (j0, j1): (f64, f6
 #[derive(Debug, Clone)]
 pub struct Lorentz {
     spec: LorentzSpec,
-    region: usize,
-    on_material: Vec<bool>,
+    /// Its region and materials.
+    selector: super::Selector,
     /// The Gaussian current tabulated on the (r, ζ) grid: spacing, node counts, values.
     table: Option<Table>,
 }
@@ -281,11 +281,13 @@ impl Lorentz {
             CurrentShape::Column { .. } => None,
         };
         Lorentz {
-            region: regions.iter().position(|n| n == &spec.region).unwrap_or(0),
-            on_material: materials
-                .iter()
-                .map(|m| spec.materials.is_empty() || spec.materials.contains(&m.name))
-                .collect(),
+            selector: super::Selector::new(
+                super::Selection::Inside,
+                Some(&spec.region),
+                &spec.materials,
+                regions,
+                materials,
+            ),
             table,
             spec: spec.clone(),
         }
@@ -367,21 +369,12 @@ impl Lorentz {
         regions: &[(&Region<D>, Vector<D>)],
         loads: &mut Loads<D>,
     ) {
-        let Some((region, offset)) = regions.get(self.region) else {
+        let Some((region, offset)) = self.selector.region(regions) else {
             return;
         };
-        if D != 3 {
-            return;
-        }
         let axis = region.centre() + offset;
         for (a, sum) in loads.acceleration.iter_mut().enumerate() {
-            if parts.kind[a] != Kind::Fluid
-                || !self
-                    .on_material
-                    .get(parts.material[a] as usize)
-                    .copied()
-                    .unwrap_or(false)
-            {
+            if parts.kind[a] != Kind::Fluid || !self.selector.takes(parts, a) {
                 continue;
             }
             let (j, b) = self.vectors(&parts.x[a], &axis);

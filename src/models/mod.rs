@@ -19,7 +19,7 @@ pub use buoyancy::Buoyancy;
 pub use droplets::{DropletSpec, Emitter};
 pub use heat_sources::{
     ArcCurrentSpec, FilmSpec, HeatLoad, HeatSource, HeatSourceSpec, IsothermSpec, Profile,
-    SourceReport,
+    STEFAN_BOLTZMANN, SourceReport,
 };
 pub use lorentz::{CurrentField, CurrentShape, Lorentz, LorentzSpec, MU_0, bessel_j, kou_sun};
 pub use pressure_loads::{PressureLoad, PressureLoadSpec, PressureReport, PushDirection};

@@ -56,7 +56,7 @@ impl PressureLoadSpec {
         materials: &[Material],
     ) -> Result<(), SceneError> {
         let key = format!("pressure_loads[{i}]");
-        super::heat_sources::check_name(&key, &self.name)?;
+        super::selection::check_name(&key, &self.name)?;
         Selector::validate(
             &key,
             self.select,

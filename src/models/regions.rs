@@ -27,18 +27,7 @@ impl RegionSpec {
     /// values); `i` is the entry's index.
     pub fn validate(&self, i: usize, bodies: &[Body]) -> Result<(), SceneError> {
         let key = |s: &str| format!("regions[{i}].{s}");
-        if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_')
-        {
-            return Err(SceneError::invalid(
-                key("name"),
-                &self.name,
-                "must be a non-empty name of letters, digits and _",
-            ));
-        }
+        super::selection::check_name(&format!("regions[{i}]"), &self.name)?;
         if matches!(
             self.shape,
             Shape::Container { .. } | Shape::Frame { .. } | Shape::Empty {}

@@ -154,3 +154,16 @@ impl Selector {
         ids.into_iter().filter(|&a| self.takes(parts, a)).collect()
     }
 }
+
+/// Checks the name of a region or model entry (letters, digits and _; it keys the diagnostics);
+/// `key` names the entry, e.g. `regions[0]`.
+pub(super) fn check_name(key: &str, name: &str) -> Result<(), SceneError> {
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(SceneError::invalid(
+            format!("{key}.name"),
+            name,
+            "must be a non-empty name of letters, digits and _",
+        ));
+    }
+    Ok(())
+}

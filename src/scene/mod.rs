@@ -230,6 +230,11 @@ impl Scene {
         self.materials.iter().position(|m| m.name == name)
     }
 
+    /// The `[[regions]]` names, in order (models refer to regions by name).
+    pub fn region_names(&self) -> Vec<String> {
+        self.regions.iter().map(|r| r.name.clone()).collect()
+    }
+
     /// What every physics module is given of the scene besides its own table.
     pub fn setup(&self) -> Setup<'_> {
         Setup {

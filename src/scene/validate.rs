@@ -262,7 +262,7 @@ impl Scene {
                 ));
             }
         }
-        let region_names: Vec<String> = self.regions.iter().map(|r| r.name.clone()).collect();
+        let region_names = self.region_names();
         for (i, h) in self.heat_sources.iter().enumerate() {
             if self.thermal.is_none() {
                 return Err(SceneError::invalid(

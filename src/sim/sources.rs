@@ -15,7 +15,7 @@ pub(super) fn heat_sources(scene: &Scene) -> Vec<HeatSource> {
     let Some(thermal) = &scene.thermal else {
         return Vec::new();
     };
-    let regions: Vec<String> = scene.regions.iter().map(|r| r.name.clone()).collect();
+    let regions = scene.region_names();
     scene
         .heat_sources
         .iter()
@@ -25,7 +25,7 @@ pub(super) fn heat_sources(scene: &Scene) -> Vec<HeatSource> {
 
 /// The scene's pressure loads.
 pub(super) fn pressure_loads(scene: &Scene) -> Vec<PressureLoad> {
-    let regions: Vec<String> = scene.regions.iter().map(|r| r.name.clone()).collect();
+    let regions = scene.region_names();
     scene
         .pressure_loads
         .iter()
@@ -35,7 +35,7 @@ pub(super) fn pressure_loads(scene: &Scene) -> Vec<PressureLoad> {
 
 /// The scene's Lorentz force, its current tabulated across the domain's horizontal extent.
 pub(super) fn lorentz(scene: &Scene) -> Option<Lorentz> {
-    let regions: Vec<String> = scene.regions.iter().map(|r| r.name.clone()).collect();
+    let regions = scene.region_names();
     let d = &scene.domain;
     let reach = (0..scene.dim.saturating_sub(1))
         .map(|k| (d.max[k] - d.min[k]).powi(2))

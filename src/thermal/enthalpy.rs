@@ -24,19 +24,7 @@ impl Conductivity {
     pub fn at(&self, t: f64) -> f64 {
         match self {
             Conductivity::Constant(k) => *k,
-            Conductivity::Table(pts) => {
-                let first = pts[0];
-                let last = pts[pts.len() - 1];
-                if t <= first[0] {
-                    return first[1];
-                }
-                if t >= last[0] {
-                    return last[1];
-                }
-                let i = pts.partition_point(|p| p[0] <= t).max(1);
-                let (a, b) = (pts[i - 1], pts[i]);
-                a[1] + (b[1] - a[1]) * (t - a[0]) / (b[0] - a[0])
-            }
+            Conductivity::Table(pts) => crate::setup::piecewise_linear(pts, t),
         }
     }
 

@@ -79,8 +79,7 @@ use state::initial_state;
 use std::time::Instant;
 use terms::{FaceLoad, Plane, Surface, Term};
 
-/// Stefan–Boltzmann constant σ [W/(m²·K⁴)] (CODATA 2018, exact).
-pub const STEFAN_BOLTZMANN: f64 = 5.670_374_419e-8;
+pub use crate::models::STEFAN_BOLTZMANN;
 
 /// Why a thermal step failed.
 #[derive(Debug, thiserror::Error)]
