@@ -9,11 +9,8 @@
 //! `STEP_JACOBIAN_SHOW=N` lists the N largest eigenvalues (default 6).
 
 use anyhow::{Context, Result};
-use faer::Mat;
-use faer::linalg::solvers::Eigen;
-use isph::particles::Kind;
 use isph::scene::Scene;
-use isph::sim::Simulation;
+use isph::study::stability;
 use std::path::PathBuf;
 
 fn main() -> Result<()> {
@@ -29,62 +26,21 @@ fn main() -> Result<()> {
         }
     }
     let scene = Scene::load(&path, &overrides)?;
-    anyhow::ensure!(
-        scene.dim == 2,
-        "step_jacobian takes 2-D scenes (dim = {})",
-        scene.dim
-    );
-    let probe = Simulation::<2>::new(scene.clone())?;
-    let dt = probe.next_dt();
-    let dx = scene.dx;
-    let fluid: Vec<usize> = (0..probe.particles.len())
-        .filter(|&i| probe.particles.kind[i] == Kind::Fluid)
-        .collect();
-    let n = 4 * fluid.len();
+    let step = stability::step_jacobian(&scene)?;
+    let (jac, dt, fluid) = (&step.matrix, step.dt, &step.fluid);
     eprintln!(
-        "{} fluid particles, {n} unknowns, dt = {dt:.4e} s",
-        fluid.len()
+        "{} fluid particles, {} unknowns, dt = {dt:.4e} s",
+        fluid.len(),
+        jac.nrows()
     );
-    // State in units of Δx and Δx/Δt.
-    let state = |sim: &Simulation<2>| -> Vec<f64> {
-        let mut z = Vec::with_capacity(n);
-        for &i in &fluid {
-            z.push(sim.particles.x[i][0] / dx);
-            z.push(sim.particles.x[i][1] / dx);
-            z.push(sim.particles.v[i][0] * dt / dx);
-            z.push(sim.particles.v[i][1] * dt / dx);
-        }
-        z
-    };
-    let step_from = |j: usize, eps: f64| -> Result<Vec<f64>> {
-        let mut sim = Simulation::<2>::new(scene.clone())?;
-        let i = fluid[j / 4];
-        match j % 4 {
-            0 => sim.particles.x[i][0] += eps * dx,
-            1 => sim.particles.x[i][1] += eps * dx,
-            2 => sim.particles.v[i][0] += eps * dx / dt,
-            _ => sim.particles.v[i][1] += eps * dx / dt,
-        }
-        sim.advance(dt)?;
-        Ok(state(&sim))
-    };
-    let eps = 1e-6;
-    let mut jac = Mat::<f64>::zeros(n, n);
-    for j in 0..n {
-        let plus = step_from(j, eps)?;
-        let minus = step_from(j, -eps)?;
-        for k in 0..n {
-            jac[(k, j)] = (plus[k] - minus[k]) / (2.0 * eps);
-        }
-    }
     // The horizontally uniform vertical modes: rows of equal height moved (or pushed) together.
-    let mut heights: Vec<f64> = fluid.iter().map(|&i| probe.particles.x[i][1]).collect();
+    let mut heights = step.heights.clone();
     heights.sort_by(f64::total_cmp);
     heights.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     let row_of = |p: usize| {
         heights
             .iter()
-            .position(|&h| (h - probe.particles.x[fluid[p]][1]).abs() < 1e-9)
+            .position(|&h| (h - step.heights[p]).abs() < 1e-9)
             .unwrap_or(0)
     };
     let rows = heights.len();
@@ -120,36 +76,33 @@ fn main() -> Result<()> {
             println!("  {label}{:<2} {}", k % rows, cells.join(" "));
         }
     }
-    let eig = Eigen::new_from_real(jac.as_ref()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let s = eig.S();
-    let mut order: Vec<usize> = (0..n).collect();
-    let modulus = |k: usize| s[k].norm();
-    order.sort_by(|&a, &b| modulus(b).total_cmp(&modulus(a)));
+    let eig = step.eigenpairs()?;
     println!("largest |λ| (growth per second = ln|λ|/dt):");
     let shown: usize = std::env::var("STEP_JACOBIAN_SHOW")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(6);
-    for &k in order.iter().take(shown) {
+    for m in eig.modes.iter().take(shown) {
         println!(
             "  λ = {:+.8} {:+.8}i   |λ| = {:.8}   rate = {:+.3} /s",
-            s[k].re,
-            s[k].im,
-            modulus(k),
-            modulus(k).ln() / dt
+            m.re,
+            m.im,
+            m.modulus(),
+            m.rate(dt)
         );
     }
     // The leading eigenvectors, row by row: the rms of their position and velocity parts.
-    let u = eig.U();
-    for &lead in order.iter().take(2) {
+    for m in eig.modes.iter().take(2) {
         println!(
             "mode λ = {:+.6} {:+.6}i, by row (height, rms ξx, ξy, vx, vy; largest 1):",
-            s[lead].re, s[lead].im
+            m.re, m.im
         );
+        let u = &eig.vectors[m.column];
         let mut rms = vec![[0.0f64; 4]; rows];
         for p in 0..fluid.len() {
             for c in 0..4 {
-                rms[row_of(p)][c] += u[(4 * p + c, lead)].norm().powi(2) / count[row_of(p)];
+                let (re, im) = u[4 * p + c];
+                rms[row_of(p)][c] += (re * re + im * im) / count[row_of(p)];
             }
         }
         let top = rms.iter().flatten().fold(0.0f64, |m, v| m.max(*v)).sqrt();

@@ -10,16 +10,15 @@ impl<const D: usize> FluidCore<D> {
     /// −(1/ρ0) ∇p in the kernel-corrected difference form −(1/ρ0) C_a Σ_b V_b (p_b − p_a) ∇_a W_ab
     /// (Bonet & Lok 1999): exact for linear p, so still water stays still at walls and at the free
     /// surface; Lind et al. (2012) pair it with shifting, which keeps particles from clumping. Walls
-    /// push and never pull: a wall enters with no less than the hydrostatic extrapolation from the
-    /// fluid particle, max(p_w, p_a + ρ0 a_w·(x_w − x_a)) with a_w the wall's
-    /// [`FluidCore::wall_acceleration`] — equal to p_w in equilibrium, but a fluid particle whose
-    /// pressure spikes is not drawn into the wall.
-    #[allow(clippy::too_many_arguments)]
+    /// enter with their PPE pressure as it is. A one-sided bound there (walls push, never pull:
+    /// max(p_w, p_a + ρ0 a_w·(x_w − x_a))) sits exactly at its kink in still water, where it
+    /// rectifies the density-error correction of the rows next to a wall: the linearised step then
+    /// grows a vertical mode by a fixed factor per step (5.9e-3 at α = 1 in a weightless block), which
+    /// broke the 3-D tank up at 11.3 s. Wall contact ([`FluidCore::finish`]) keeps particles out.
     pub(crate) fn corrected_pressure_acceleration(
         &self,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
-        wall_accel: &[Vector<D>],
         volume: &[f64],
         correction: &[Correction<D>],
         p: &[f64],
@@ -34,12 +33,7 @@ impl<const D: usize> FluidCore<D> {
                 let mut g = Vector::<D>::zeros();
                 pairs.for_each(a, |b, r_ab, r| {
                     if in_fluid_problem(parts, b) {
-                        let pb = if parts.kind[b].is_boundary() {
-                            p[b].max(p[a] - parts.fluid.rho0[a] * wall_accel[b].dot(&r_ab))
-                        } else {
-                            p[b]
-                        };
-                        g += pairs.kernel.grad(&r_ab, r) * (volume[b] * (pb - p[a]));
+                        g += pairs.kernel.grad(&r_ab, r) * (volume[b] * (p[b] - p[a]));
                     }
                 });
                 -(correction[a] * g) / parts.fluid.rho0[a]

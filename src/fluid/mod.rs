@@ -26,8 +26,11 @@
 //! - ghosts for the air beyond the free surface in the Laplacian, reflected across the local surface
 //!   plane fitted through the surface particles ([`ppe`]): exact for the hydrostatic field;
 //! - a separate smoothed surface normal for the shifting's tangential rule ([`surface::normals`]);
-//! - walls push and never pull; next to the surface the density-error term sees the summation density
-//!   completed by the same ghosts ([`ppe`]), so the surface rows keep their spacing.
+//! - next to the surface the density-error term sees the summation density completed by the same
+//!   ghosts ([`ppe`]), so the surface rows keep their spacing;
+//! - walls enter the gradient with their PPE pressure, unbounded: a "push, never pull" bound sits at
+//!   its kink in still water and grows a vertical mode by a fixed factor per step (the 3-D tank broke
+//!   up at 11.3 s); wall contact keeps particles out instead.
 
 mod gradient;
 pub mod homogenise;

@@ -138,7 +138,6 @@ impl<const D: usize> PressureScheme<D> for Projection {
             GradientKind::Corrected => core.corrected_pressure_acceleration(
                 parts,
                 pairs,
-                &prep.wall_accel,
                 &prep.volume,
                 &prep.correction,
                 &parts.p,
@@ -154,7 +153,6 @@ impl<const D: usize> PressureScheme<D> for Projection {
                 let corrected = core.corrected_pressure_acceleration(
                     parts,
                     pairs,
-                    &prep.wall_accel,
                     &prep.volume,
                     &prep.correction,
                     &parts.p,
@@ -214,8 +212,6 @@ struct Prepared<const D: usize> {
     near_surface: Vec<bool>,
     normal: Vec<Vector<D>>,
     u_star: Vec<Vector<D>>,
-    /// The walls' [`FluidCore::wall_acceleration`].
-    wall_accel: Vec<Vector<D>>,
     correction: Vec<Correction<D>>,
     t_pre: f64,
     t_assembly: f64,
@@ -279,7 +275,6 @@ impl Projection {
             near_surface,
             normal,
             u_star,
-            wall_accel,
             correction,
             t_pre,
             t_assembly,

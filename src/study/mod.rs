@@ -9,6 +9,7 @@ pub mod converge;
 pub mod heat;
 pub mod lobovsky;
 pub mod reference;
+pub mod stability;
 pub mod still_water;
 pub mod validate;
 
