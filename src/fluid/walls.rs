@@ -128,7 +128,8 @@ impl<const D: usize> FluidCore<D> {
     }
     /// Wall contact: a fluid particle closer than 0.75 Δx to wall particles (at rest the nearest is Δx
     /// away) loses the part of its velocity that moves it further in, along n̂ = the mean direction
-    /// away from those wall particles. This is the no-penetration condition applied kinematically;
+    /// away from those wall particles, and then any part that still moves it toward one of them (a
+    /// corner). This is the no-penetration condition applied kinematically;
     /// it matters for the free-surface particles of a thin front, which carry no pressure to hold
     /// them off a wall, and it adds no energy (unlike a repulsive force). Next to a driven body the
     /// velocity is taken relative to the body's.
@@ -158,7 +159,21 @@ impl<const D: usize> FluidCore<D> {
         }
         let n = n / len;
         // (A normal implies a wall particle within r0, so the weight is positive.)
-        let vn = (v - v_wall / weight).dot(&n);
-        if vn < 0.0 { v - n * vn } else { v }
+        let v_wall = v_wall / weight;
+        let vn = (v - v_wall).dot(&n);
+        let mut v = if vn < 0.0 { v - n * vn } else { v };
+        // In a corner the mean normal is oblique: what is left may still run into one wall (a
+        // particle pulled into the far wall of a dam break slid through it along the floor's
+        // diagonal). So no motion toward any wall particle within r0 either.
+        pairs.for_each(a, |b, r_ab, r| {
+            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
+                let e = r_ab / r;
+                let toward = (v - v_wall).dot(&e);
+                if toward < 0.0 {
+                    v -= e * toward;
+                }
+            }
+        });
+        v
     }
 }
