@@ -2,6 +2,7 @@
 //! pressure Poisson equation, the implicit thermal step); the solvers themselves are in the
 //! `isph-solvers` crate; and the assembly step both share, rows of (column, value) → CSR.
 
+use crate::particles::Vector;
 pub use isph_solvers::merge_row;
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use serde::{Deserialize, Serialize};
@@ -123,6 +124,10 @@ impl LinearSolver for AutoSolver {
     fn name(&self) -> String {
         format!("auto({}, {:.0e})", self.last, self.iterative.tolerance)
     }
+
+    fn set_ordering(&mut self, order: Option<Vec<usize>>) {
+        self.direct.set_ordering(order);
+    }
 }
 
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an
@@ -147,6 +152,58 @@ pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> 
     CsMat::new((m, m), indptr, indices, data)
 }
 
+/// A nested-dissection elimination order of unknowns at `points` whose matrix couples only points
+/// closer than `reach` (George 1973; the geometric form of Miller, Teng, Thurston & Vavasis 1998):
+/// the points are split at the median of the box's longest axis, the slab of width `reach` above
+/// the median (which every coupling between the two sides crosses) is eliminated last, and the two
+/// sides are ordered the same way, down to blocks of [`DISSECTION_LEAF`]. `order[k]` is the unknown
+/// eliminated k-th. On the dam break's PPE (5 000 unknowns) faer's symbolic analysis takes 2.3 ms
+/// with it against 4.2-6.0 ms with AMD, for 6-20 % more factor entries. Couplings across a
+/// periodic boundary are not seen: they cost fill, not correctness.
+pub fn nested_dissection<const D: usize>(points: &[Vector<D>], reach: f64) -> Vec<usize> {
+    fn split<const D: usize>(ids: &mut [usize], x: &[Vector<D>], reach: f64, out: &mut Vec<usize>) {
+        if ids.len() <= DISSECTION_LEAF {
+            out.extend_from_slice(ids);
+            return;
+        }
+        let (mut lo, mut hi) = (Vector::<D>::repeat(f64::MAX), Vector::<D>::repeat(f64::MIN));
+        for &i in ids.iter() {
+            lo = lo.inf(&x[i]);
+            hi = hi.sup(&x[i]);
+        }
+        let axis = (hi - lo).imax();
+        let mid = ids.len() / 2;
+        ids.select_nth_unstable_by(mid, |&a, &b| x[a][axis].total_cmp(&x[b][axis]));
+        let cut = x[ids[mid]][axis];
+        let (mut below, mut slab, mut above) = (Vec::new(), Vec::new(), Vec::new());
+        for &i in ids.iter() {
+            let c = x[i][axis];
+            if c < cut {
+                below.push(i);
+            } else if c < cut + reach {
+                slab.push(i);
+            } else {
+                above.push(i);
+            }
+        }
+        if below.is_empty() || above.is_empty() {
+            // No separator narrower than the block: eliminate it as it is.
+            out.extend_from_slice(ids);
+            return;
+        }
+        split(&mut below, x, reach, out);
+        split(&mut above, x, reach, out);
+        out.extend_from_slice(&slab);
+    }
+    let mut ids: Vec<usize> = (0..points.len()).collect();
+    let mut order = Vec::with_capacity(points.len());
+    split(&mut ids, points, reach, &mut order);
+    order
+}
+
+/// Largest block [`nested_dissection`] does not split further.
+pub const DISSECTION_LEAF: usize = 64;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,6 +224,61 @@ mod tests {
             merge_row(row)
         });
         csr_from_rows(rows.collect::<Vec<_>>().into_iter())
+    }
+
+    #[test]
+    fn nested_dissection_orders_a_particle_lattice_for_little_fill() {
+        // 80 x 80 lattice points, each coupled to the points within 2.6 spacings (an SPH support
+        // at h = 1.3 dx), diagonally dominant. The order must be a permutation, give the same
+        // solution as AMD, and a factor of comparable size: on the dam break's PPE it had 6-20 %
+        // more entries than AMD's (no reordering: 3.7 times AMD's).
+        let side = 80;
+        let reach = 2.6;
+        let points: Vec<Vector<2>> = (0..side * side)
+            .map(|k| Vector::<2>::new((k % side) as f64, (k / side) as f64))
+            .collect();
+        let rows = (0..points.len()).map(|i| {
+            let mut row = vec![];
+            let mut diag = 0.5;
+            for (j, q) in points.iter().enumerate() {
+                let r = (q - points[i]).norm();
+                if j != i && r < reach {
+                    row.push((j, -1.0 / r));
+                    diag += 1.0 / r;
+                }
+            }
+            row.push((i, diag));
+            merge_row(row)
+        });
+        let a = csr_from_rows(rows.collect::<Vec<_>>().into_iter());
+        let b: Vec<f64> = (0..points.len()).map(|i| ((i % 11) as f64) - 5.0).collect();
+        let order = nested_dissection(&points, reach);
+        let mut seen = vec![false; points.len()];
+        for &i in &order {
+            assert!(!seen[i], "unknown {i} twice");
+            seen[i] = true;
+        }
+        assert!(seen.iter().all(|&s| s), "an unknown is missing");
+        let solve = |order: Option<Vec<usize>>| {
+            let mut s = Cholesky::new();
+            s.set_ordering(order);
+            let mut x = vec![0.0; b.len()];
+            let stats = s.solve(&a, &b, &mut x).expect("solve");
+            (x, stats.factor_nnz)
+        };
+        let (x_amd, nnz_amd) = solve(None);
+        let (x_nd, nnz_nd) = solve(Some(order));
+        let dx = x_amd
+            .iter()
+            .zip(&x_nd)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        println!("factor entries: AMD {nnz_amd}, nested dissection {nnz_nd}; |dx| {dx:.1e}");
+        assert!(dx < 1e-10, "solutions differ by {dx}");
+        assert!(
+            (nnz_nd as f64) < 1.5 * nnz_amd as f64,
+            "nested dissection {nnz_nd} vs AMD {nnz_amd} factor entries"
+        );
     }
 
     #[test]

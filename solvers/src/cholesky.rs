@@ -2,13 +2,17 @@
 
 use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Par, Side};
 use sprs::CsMat;
 use std::time::Instant;
 
-/// faer sparse LLᵀ (AMD ordering, simplicial or supernodal as faer chooses). A CSR symmetric matrix
+/// faer sparse LLᵀ (AMD ordering unless [`LinearSolver::set_ordering`] gave one, simplicial or
+/// supernodal as faer chooses). A CSR symmetric matrix
 /// is read as the CSC of the same matrix; only its lower triangle is used.
 ///
 /// The numeric factorisation and the solve run sequentially unless [`Cholesky::parallel`]: on the
@@ -22,6 +26,8 @@ pub struct Cholesky {
     parallel: bool,
     /// Pattern (row pointers, column indices) of the last analysed matrix and its analysis.
     cached: Option<(Vec<usize>, Vec<usize>, SymbolicCholesky<usize>)>,
+    /// The caller's elimination order (forward, inverse), if any.
+    ordering: Option<(Vec<usize>, Vec<usize>)>,
     /// Factor values, kept to avoid reallocating when the pattern repeats.
     values: Vec<f64>,
     /// Matrix values `values` is the factor of (empty when none is valid): a system that repeats
@@ -53,6 +59,26 @@ impl LinearSolver for Cholesky {
         }
     }
 
+    /// Takes `order` for the next symbolic analyses; an order that is not a permutation is refused
+    /// (AMD is used instead), so a caller's mistake costs fill, never a wrong factor.
+    fn set_ordering(&mut self, order: Option<Vec<usize>>) {
+        if self.ordering.as_ref().map(|(fwd, _)| fwd) == order.as_ref() {
+            return;
+        }
+        self.ordering = order.and_then(|fwd| {
+            let mut inv = vec![usize::MAX; fwd.len()];
+            for (k, &i) in fwd.iter().enumerate() {
+                if i >= fwd.len() || inv[i] != usize::MAX {
+                    return None;
+                }
+                inv[i] = k;
+            }
+            Some((fwd, inv))
+        });
+        // The cached analysis was made with another order.
+        self.cached = None;
+    }
+
     fn solve(
         &mut self,
         a: &CsMat<f64>,
@@ -73,13 +99,14 @@ impl LinearSolver for Cholesky {
         let t0 = Instant::now();
         let reuse = matches!(&self.cached, Some((cp, ri, _)) if cp.as_slice() == col_ptr && ri.as_slice() == row_idx);
         if !reuse {
-            let sym = factorize_symbolic_cholesky(
-                view,
-                Side::Lower,
-                Default::default(),
-                Default::default(),
-            )
-            .map_err(|e| backend(&e))?;
+            let order = match &self.ordering {
+                Some((fwd, inv)) if fwd.len() == n => {
+                    SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n))
+                }
+                _ => SymmetricOrdering::Amd,
+            };
+            let sym = factorize_symbolic_cholesky(view, Side::Lower, order, Default::default())
+                .map_err(|e| backend(&e))?;
             self.cached = Some((col_ptr.to_vec(), row_idx.to_vec(), sym));
         }
         stats.reused_symbolic = reuse;

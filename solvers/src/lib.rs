@@ -101,6 +101,11 @@ pub trait LinearSolver: Send + Sync {
     -> Result<SolveStats, SolveError>;
     /// Name for reports, e.g. `cholesky` or `pcg-ic0(1e-8)`.
     fn name(&self) -> String;
+    /// A fill-reducing elimination order for the next solves (`order[k]` = the unknown eliminated
+    /// k-th; `None`: the solver's own), e.g. a nested dissection from the unknowns' positions,
+    /// which is cheaper to find than a minimum-degree ordering of the matrix. Direct solvers use
+    /// it while it has the system's size; the others ignore it.
+    fn set_ordering(&mut self, _order: Option<Vec<usize>>) {}
 }
 
 /// Checks shapes and finiteness shared by every solver; returns the statistics with the system's

@@ -112,6 +112,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
         let sys = &prep.sys;
         let t1 = Instant::now();
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
+        self.solver.set_ordering(Some(sys.order.clone()));
         let stats = self
             .solver
             .solve(&sys.a, &sys.b, &mut p)
