@@ -59,8 +59,9 @@ impl LinearSolver for Cholesky {
         }
     }
 
-    /// Takes `order` for the next symbolic analyses; an order that is not a permutation is refused
-    /// (AMD is used instead), so a caller's mistake costs fill, never a wrong factor.
+    /// Takes `order` for the next symbolic analyses (a repeated pattern keeps its analysis); an
+    /// order that is not a permutation is refused (AMD is used instead), so a caller's mistake
+    /// costs fill, never a wrong factor.
     fn set_ordering(&mut self, order: Option<Vec<usize>>) {
         if self.ordering.as_ref().map(|(fwd, _)| fwd) == order.as_ref() {
             return;
@@ -75,8 +76,9 @@ impl LinearSolver for Cholesky {
             }
             Some((fwd, inv))
         });
-        // The cached analysis was made with another order.
-        self.cached = None;
+        // A cached analysis stays: made with another order, it is still an exact analysis of its
+        // pattern, and a still tank (same pattern, an order that may flip between rows of equal
+        // height) keeps reusing it.
     }
 
     fn solve(
