@@ -128,6 +128,10 @@ impl LinearSolver for AutoSolver {
     fn set_ordering(&mut self, order: Option<Vec<usize>>) {
         self.direct.set_ordering(order);
     }
+
+    fn uses_ordering(&self, a: &CsMat<f64>) -> bool {
+        Self::direct_for(a)
+    }
 }
 
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an

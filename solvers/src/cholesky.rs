@@ -81,6 +81,10 @@ impl LinearSolver for Cholesky {
         // height) keeps reusing it.
     }
 
+    fn uses_ordering(&self, _a: &CsMat<f64>) -> bool {
+        true
+    }
+
     fn solve(
         &mut self,
         a: &CsMat<f64>,

@@ -106,6 +106,11 @@ pub trait LinearSolver: Send + Sync {
     /// which is cheaper to find than a minimum-degree ordering of the matrix. Direct solvers use
     /// it while it has the system's size; the others ignore it.
     fn set_ordering(&mut self, _order: Option<Vec<usize>>) {}
+    /// True when the solve of `a` would use an order from [`LinearSolver::set_ordering`], so a
+    /// caller finds one only then.
+    fn uses_ordering(&self, _a: &CsMat<f64>) -> bool {
+        false
+    }
 }
 
 /// Checks shapes and finiteness shared by every solver; returns the statistics with the system's

@@ -42,9 +42,6 @@ pub struct PpeSystem {
     pub particle_of: Vec<usize>,
     /// Unknowns pinned to p = 0 to remove a null space.
     pub pinned: usize,
-    /// A fill-reducing elimination order of the unknowns, from their positions
-    /// ([`crate::linalg::nested_dissection`]).
-    pub order: Vec<usize>,
 }
 
 /// Role of a particle in the PPE.
@@ -250,14 +247,11 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
     let (mut rows, mut b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
     pin(&floating, &mut rows, &mut b);
     let a = crate::linalg::csr_from_rows(rows.into_iter());
-    let positions: Vec<Vector<D>> = particle_of.iter().map(|&a| parts.x[a]).collect();
-    let order = crate::linalg::nested_dissection(&positions, kernel.support());
     PpeSystem {
         a,
         b,
         particle_of,
         pinned,
-        order,
     }
 }
 

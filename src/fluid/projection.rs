@@ -112,7 +112,13 @@ impl<const D: usize> PressureScheme<D> for Projection {
         let sys = &prep.sys;
         let t1 = Instant::now();
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
-        self.solver.set_ordering(Some(sys.order.clone()));
+        if self.solver.uses_ordering(&sys.a) {
+            // A fill-reducing order from the unknowns' positions, cheaper than the solver's own.
+            let positions: Vec<Vector<D>> = sys.particle_of.iter().map(|&a| parts.x[a]).collect();
+            let reach = pairs.kernel.support();
+            self.solver
+                .set_ordering(Some(crate::linalg::nested_dissection(&positions, reach)));
+        }
         let stats = self
             .solver
             .solve(&sys.a, &sys.b, &mut p)
