@@ -35,7 +35,9 @@ pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f
         .filter(|&i| parts.kind[i] == Kind::Fluid)
         .map(|i| parts.v[i].norm())
         .fold(0.0, f64::max);
-    v0.max((2.0 * g * height).sqrt())
+    // Droplets enter at their emitter's speed (a scene of droplets alone has no fluid at first).
+    let emitted = scene.droplets.as_ref().map_or(0.0, |d| d.speed);
+    v0.max(emitted).max((2.0 * g * height).sqrt())
 }
 
 /// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step);

@@ -275,3 +275,113 @@ fn a_melted_grain_is_at_rest_density_at_the_compacted_spacing() {
         );
     }
 }
+
+/// A block of grains (d = Δx = 1 mm, 8 × 8 × 8, periodic in x and y over a 3-layer floor) melted in
+/// place in one step (issue 15, G4 test 1). With the sphere mass the melt starts at 0.52 ρ0 on the
+/// powder's lattice, falls together and must come to rest as a liquid at ρ0: mass exact (no
+/// particle lost), no fluid particle ever below the floor's surface (z = 0, the wall lattice's top
+/// row at −Δx/2), at rest at the end (v_max ≤ 1e-3 √(gH), the still-water aim of the projection)
+/// and the summation density of the particles deeper than one kernel support below the highest
+/// within 2 % of ρ0. Before the compressed-particle rule counted every particle at ρ ≥ ρ0 as
+/// interior, two thirds of such a melt stayed flagged free surface (p = 0) at 1.3–1.5 ρ0 and sank
+/// into the floor.
+#[test]
+fn a_melted_block_comes_to_rest_at_rest_density_above_the_floor() {
+    let scene = Scene::parse(MELTED_BLOCK, "melted block", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<3>::new(scene).unwrap();
+    let melt: Vec<usize> = (0..sim.particles.len())
+        .filter(|&i| sim.particles.body[i] == 0)
+        .collect();
+    assert_eq!(melt.len(), 512);
+    let mass0: f64 = melt.iter().map(|&a| sim.particles.mass[a]).sum();
+    let mut lowest = f64::INFINITY;
+    while sim.t < 0.4 - 1e-12 {
+        sim.step_once().unwrap();
+        for &a in &melt {
+            lowest = lowest.min(sim.particles.x[a][2]);
+        }
+    }
+    let p = &sim.particles;
+    assert_eq!(p.len(), 512 + 192, "particles were removed");
+    assert!(melt.iter().all(|&a| p.kind[a] == Kind::Fluid));
+    let mass: f64 = melt.iter().map(|&a| p.mass[a]).sum();
+    assert_eq!(mass, mass0);
+    let rho0 = 3000.0;
+    // The depth mass conservation asks for: N m/(ρ0 A).
+    let depth = mass / (rho0 * 0.008 * 0.008);
+    let top = melt.iter().map(|&a| p.x[a][2]).fold(0.0, f64::max);
+    let deep: Vec<usize> = melt
+        .iter()
+        .copied()
+        .filter(|&a| p.x[a][2] < top - 2.6e-3)
+        .collect();
+    let rho_deep = deep.iter().map(|&a| p.rho[a]).sum::<f64>() / deep.len() as f64 / rho0;
+    let v_max = melt.iter().map(|&a| p.v[a].norm()).fold(0.0, f64::max);
+    let v_bound = 1e-3 * (9.81 * depth).sqrt();
+    println!(
+        "melted block at t = {:.3} s: lowest z {lowest:.3e} m, v_max {v_max:.2e} m/s (bound \
+         {v_bound:.2e}), ρ/ρ0 {rho_deep:.4} over {} deep particles",
+        sim.t,
+        deep.len()
+    );
+    assert!(lowest > 0.0, "a melt particle reached z = {lowest} m");
+    assert!(v_max < v_bound, "v_max {v_max} m/s");
+    assert!(deep.len() >= 64);
+    assert!((rho_deep - 1.0).abs() < 0.02, "deep melt at {rho_deep} ρ0");
+}
+
+/// The melted-block scene: grains of flux heated by 1e8 W/m³ with a 1 J/kg latent heat melt in
+/// the first step; viscosity 0.05 Pa s (molten flux is 4e-3 Pa s in the papers; the higher value
+/// lets the 3 mm layer settle in a few tenths of a second).
+const MELTED_BLOCK: &str = r#"
+dim = 3
+dx = 0.001
+gravity = [0.0, 0.0, -9.81]
+[domain]
+min = [0.0, 0.0, -0.004]
+max = [0.008, 0.008, 0.012]
+periodic = [true, true, false]
+[time]
+t_end = 0.4
+dt = 5e-4
+output_interval = 0.05
+[[materials]]
+name = "flux"
+density = 3000.0
+viscosity = 0.05
+[[materials]]
+name = "floor"
+density = 3000.0
+[[bodies]]
+name = "block"
+kind = "grain"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.008, 0.008, 0.008] }
+[[bodies]]
+name = "floor"
+kind = "wall"
+material = "floor"
+shape = { type = "box", min = [0.0, 0.0, -0.003], max = [0.008, 0.008, 0.0] }
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+[dem]
+[[dem.materials]]
+material = "flux"
+diameter = 0.001
+stiffness = 1000.0
+restitution = 0.5
+friction = 0.3
+[thermal]
+[[thermal.materials]]
+material = "flux"
+conductivity = 1.0
+specific_heat = 1.0
+melting_point = 310.0
+latent_heat = 1.0
+[[thermal.bodies]]
+body = "block"
+initial = 300.0
+power = 1e8
+"#;

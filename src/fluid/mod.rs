@@ -354,10 +354,10 @@ impl<const D: usize> FluidCore<D> {
             vec![false; parts.len()]
         };
         if self.density_is_summation {
-            // A particle whose summation density exceeds 1.5 ρ0 is compressed, not at a free
-            // surface, whatever ∇·r says: particles that have fallen onto one another (a thin melt
-            // film landing on a floor) have a small ∇·r too, and at p = 0 nothing would part them.
-            // (WCSPH's density comes from the continuity equation and is ≈ ρ0 at a surface.)
+            // Summation density above ρ0 means compressed, not free surface, whatever ∇·r or the
+            // colour gradient say: a cut support holds less than a full one (0.6-0.8 ρ0 on a top
+            // row), and a p = 0 row could never part it (a melted block settling, tests/phase_rules;
+            // WCSPH's continuity density is ≈ ρ0 at a surface, so it is not asked).
             for (a, s) in surface.iter_mut().enumerate() {
                 if *s && parts.rho[a] > surface::COMPRESSED * parts.fluid.rho0[a] {
                     *s = false;

@@ -16,8 +16,9 @@ use rayon::prelude::*;
 /// Colour-gradient threshold, times h.
 const COLOUR_GRADIENT: f64 = 0.25;
 
-/// Summation density over ρ0 above which a particle counts as compressed, never as free surface.
-pub const COMPRESSED: f64 = 1.5;
+/// Summation density over ρ0 above which a particle counts as compressed, never as free surface:
+/// a cut support cannot reach the rest density unless it is pressed.
+pub const COMPRESSED: f64 = 1.0;
 
 /// Free-surface flags of the fluid particles; `volume` is V_b, `interior` the lattice ∇·r and
 /// `threshold` the fraction of it below which a particle is on the surface.
