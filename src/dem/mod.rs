@@ -332,6 +332,13 @@ impl<const D: usize> Dem<D> {
             }
         }
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
+        // Driven partners move during the sub-steps as they do over the step (x + v τ), so that a
+        // grain meets a rising or travelling partner gradually, not by a jump of v Δt at the end
+        // of the step; they are put back at the end, and the loop moves them for every module.
+        let driven: Vec<usize> = (0..parts.len())
+            .filter(|&a| parts.kind[a] == Kind::Driven && parts.v[a] != Vector::<D>::zeros())
+            .collect();
+        let driven_start: Vec<Vector<D>> = driven.iter().map(|&a| parts.x[a]).collect();
         self.external_loads = match external {
             Some(loads) => grains
                 .iter()
@@ -363,6 +370,7 @@ impl<const D: usize> Dem<D> {
         let mut slots_s = t_slots.elapsed().as_secs_f64();
         let mut forces_s = 0.0;
         let mut x_ref: Vec<Vector<D>> = grains.iter().map(|&a| parts.x[a]).collect();
+        let mut driven_ref = driven_start.clone();
         if !self.primed || !self.external_loads.is_empty() {
             // (With a fluid the loads change between steps: the first kick needs this step's.)
             self.evaluate(
@@ -401,17 +409,29 @@ impl<const D: usize> Dem<D> {
                     *w = w_half + self.alpha[a] * (0.5 * h);
                     *half = (v_half, w_half);
                 });
+            for &a in &driven {
+                let v = parts.v[a];
+                parts.x[a] += v * h;
+            }
             let moved = grains
                 .par_iter()
                 .zip(x_ref.par_iter())
                 .with_min_len(2048)
                 .map(|(&a, x0)| (parts.x[a] - x0).norm_squared())
-                .reduce(|| 0.0, f64::max);
+                .reduce(|| 0.0, f64::max)
+                .max(
+                    driven
+                        .iter()
+                        .zip(&driven_ref)
+                        .map(|(&a, x0)| (parts.x[a] - x0).norm_squared())
+                        .fold(0.0, f64::max),
+                );
             if moved > (0.1 * r_min).powi(2) {
                 t_slots = Instant::now();
                 self.refresh_slots(&grains, parts, pairs);
                 slots_s += t_slots.elapsed().as_secs_f64();
                 x_ref = grains.iter().map(|&a| parts.x[a]).collect();
+                driven_ref = driven.iter().map(|&a| parts.x[a]).collect();
             }
             let t_forces = Instant::now();
             self.evaluate(
@@ -442,6 +462,9 @@ impl<const D: usize> Dem<D> {
                     *v = v_half + acc[a] * (0.5 * h);
                     *w = w_half + alpha[a] * (0.5 * h);
                 });
+        }
+        for (&a, x) in driven.iter().zip(&driven_start) {
+            parts.x[a] = *x;
         }
         for (k, &a) in grains.iter().enumerate() {
             let moved = pairs.domain.displacement(&parts.x[a], &x_start[k]).norm();
