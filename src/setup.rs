@@ -380,6 +380,35 @@ impl Face {
     }
 }
 
+/// The index of the body named `name` (under scene key `key`), which must be of kind `kind`.
+pub fn body_of_kind(
+    bodies: &[Body],
+    key: &str,
+    name: &str,
+    kind: Kind,
+) -> Result<usize, SceneError> {
+    match bodies.iter().position(|b| b.name == name) {
+        Some(i) if bodies[i].kind == kind => Ok(i),
+        Some(i) => Err(SceneError::invalid(
+            key,
+            name,
+            format!(
+                "must name a body of kind `{}`; it is `{}`",
+                kind.name(),
+                bodies[i].kind.name()
+            ),
+        )),
+        None => {
+            let names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
+            Err(SceneError::invalid(
+                key,
+                name,
+                format!("must name a body, one of {names:?}"),
+            ))
+        }
+    }
+}
+
 /// Checks that `v` is finite and > 0.
 pub fn positive(key: &str, v: f64) -> Result<(), SceneError> {
     if v > 0.0 && v.is_finite() {

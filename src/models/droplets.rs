@@ -5,7 +5,7 @@
 //! constant.
 
 use crate::particles::{Kind, Particles, Vector};
-use crate::setup::{Body, Material, SceneError, positive};
+use crate::setup::{Body, Material, SceneError, body_of_kind, positive};
 use serde::{Deserialize, Serialize};
 
 /// The `[droplets]` table of a scene.
@@ -33,27 +33,7 @@ pub struct DropletSpec {
 impl DropletSpec {
     /// Checks values and names against the scene's bodies and materials.
     pub fn validate(&self, bodies: &[Body]) -> Result<(), SceneError> {
-        match bodies.iter().find(|b| b.name == self.wire) {
-            Some(b) if b.kind == Kind::Driven => {}
-            Some(b) => {
-                return Err(SceneError::invalid(
-                    "droplets.wire",
-                    &self.wire,
-                    format!(
-                        "must name a body of kind `driven`; it is `{}`",
-                        b.kind.name()
-                    ),
-                ));
-            }
-            None => {
-                let names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
-                return Err(SceneError::invalid(
-                    "droplets.wire",
-                    &self.wire,
-                    format!("must name a body, one of {names:?}"),
-                ));
-            }
-        }
+        body_of_kind(bodies, "droplets.wire", &self.wire, Kind::Driven)?;
         positive("droplets.period", self.period)?;
         if let Some(t) = self.temperature {
             positive("droplets.temperature", t)?;

@@ -1,10 +1,11 @@
-//! Body forces and sources: models that add loads to particles each step, and the droplet
-//! emitter that adds particles, and the regions those models act in.
+//! Body forces and sources: models that add loads to particles each step, the droplet emitter
+//! that adds particles, the weld-bead rule that lifts them, and the regions those models act in.
 //!
 //! Every step [`Loads`] starts at zero; couplings (the DEM drag reaction) and models
 //! ([`BodyForce`]) add to it, and each pressure scheme's predictor reads the sum. Loads add, never
 //! overwrite, so any number of forces act at once.
 
+mod bead;
 mod body_force;
 mod buoyancy;
 mod droplets;
@@ -14,6 +15,7 @@ mod pressure_loads;
 mod regions;
 mod selection;
 
+pub use bead::{Bead, BeadSpec};
 pub use body_force::{BodyForce, BodyForceSpec};
 pub use buoyancy::Buoyancy;
 pub use droplets::{DropletSpec, Emitter};

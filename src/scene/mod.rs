@@ -79,6 +79,9 @@ pub struct Scene {
     /// A droplet emitter at the tip of a driven wire ([`crate::models::DropletSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplets: Option<crate::models::DropletSpec>,
+    /// The weld bead rising behind the heat source ([`crate::models::BeadSpec`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bead: Option<crate::models::BeadSpec>,
 }
 
 /// The simulation box.

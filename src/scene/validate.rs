@@ -317,6 +317,9 @@ impl Scene {
                 ));
             }
         }
+        if let Some(b) = &self.bead {
+            b.validate(&self.bodies)?;
+        }
         self.check_particle_budget()?;
         if let Some(f) = &self.fluid {
             f.validate()?;

@@ -124,6 +124,8 @@ pub struct Simulation<const D: usize> {
     pub motion_started: Option<f64>,
     /// The scene's droplet emitter.
     pub emitter: Option<crate::models::Emitter>,
+    /// The scene's weld-bead rule.
+    pub bead: Option<crate::models::Bead<D>>,
     /// The scene's regions.
     pub regions: Vec<crate::models::Region<D>>,
     /// The scene's heat sources and pressure loads.
@@ -201,6 +203,10 @@ impl<const D: usize> Simulation<D> {
         if let Some(emitter) = &droplet_emitter {
             emitter.check_wire(&particles, scene.dx)?;
         }
+        let bead = scene
+            .bead
+            .as_ref()
+            .map(|b| crate::models::Bead::new(b, &scene.bodies, &particles));
         let scene_start = scene.time.start_after_melted;
         let regions = scene
             .regions
@@ -229,6 +235,7 @@ impl<const D: usize> Simulation<D> {
             appended: 0,
             appended_enthalpy: 0.0,
             emitter: droplet_emitter,
+            bead,
             regions,
             heat_sources: sources::heat_sources(&scene),
             pressure_loads: sources::pressure_loads(&scene),
@@ -357,6 +364,12 @@ impl<const D: usize> Simulation<D> {
         };
         // Before a start trigger fires only heat flows: no grain, fluid or driven body moves.
         let moving = self.motion_started.is_some();
+        if let Some(bead) = self.bead.as_mut().filter(|_| moving) {
+            bead.set_velocities(&mut self.particles, dt);
+            let (started, complete) = bead.counts();
+            record.bead_started = Some(started);
+            record.bead_complete = Some(complete);
+        }
         sources::apply_force_models(
             &self.pressure_loads,
             self.lorentz.as_ref(),

@@ -47,6 +47,12 @@ pub struct StepRecord {
     /// Their enthalpy when appended, advected into the run [J].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub appended_enthalpy: Option<f64>,
+    /// With `[bead]`: bead particles whose rise has begun, and those that have risen fully.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bead_started: Option<usize>,
+    /// (See `bead_started`.)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bead_complete: Option<usize>,
     /// Lone fluid particles taken out of the run so far (only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub removed_particles: Option<usize>,
