@@ -208,37 +208,66 @@ tolerance = 1e-8
 }
 
 /// The pressure system of the first step of a still-water tank of about `n` fluid particles
-/// ([`tank_scene`]): the matrix every solver of the PPE table is given.
-pub fn ppe_system<const D: usize>(
-    n: usize,
-) -> Result<crate::fluid::ppe::PpeSystem, crate::sim::SimError> {
+/// ([`tank_scene`]), the matrix every solver of the PPE table is given, with the unknowns'
+/// positions (for the fill-reducing order a run hands to a direct solver).
+pub fn ppe_system<const D: usize>(n: usize) -> Result<PpeBench<D>, crate::sim::SimError> {
     let scene = tank_scene(D, n, "cholesky")?;
     let mut sim = crate::sim::Simulation::<D>::new(scene)?;
     let dt = sim.next_dt();
-    sim.pressure_system(dt).ok_or_else(|| {
+    let sys = sim.pressure_system(dt).ok_or_else(|| {
         crate::sim::SimError::Scene(crate::scene::SceneError::invalid(
             "fluid.scheme",
             "ppe",
             "the bench tank has no pressure system",
         ))
+    })?;
+    let positions = sys
+        .particle_of
+        .iter()
+        .map(|&a| sim.particles.x[a])
+        .collect();
+    Ok(PpeBench {
+        sys,
+        positions,
+        reach: sim.kernel.support(),
     })
 }
 
-/// Solves `sys` with a fresh `solver` (no cached analysis) from p = 0, tolerance 1e-8.
-pub fn ppe_solve(
-    dim: usize,
-    sys: &crate::fluid::ppe::PpeSystem,
+/// A pressure system of the benchmark and where its unknowns are.
+pub struct PpeBench<const D: usize> {
+    /// The system.
+    pub sys: crate::fluid::ppe::PpeSystem,
+    /// Position of each unknown's particle.
+    pub positions: Vec<Vector<D>>,
+    /// The kernel support: the reach of a matrix coupling.
+    pub reach: f64,
+}
+
+/// Solves the system with a fresh `solver` (no cached analysis) from p = 0, tolerance 1e-8. A
+/// solver that takes an elimination order gets the nested-dissection order a run hands it
+/// ([`crate::linalg::nested_dissection`]), its time counted in the set-up.
+pub fn ppe_solve<const D: usize>(
+    bench: &PpeBench<D>,
     solver: crate::linalg::SolverKind,
 ) -> Result<PpeRow, isph_solvers::SolveError> {
+    let sys = &bench.sys;
     let mut s = solver.build(1e-8, 10_000);
+    let t0 = Instant::now();
+    if s.uses_ordering(&sys.a) {
+        s.set_ordering(Some(crate::linalg::nested_dissection(
+            &bench.positions,
+            bench.reach,
+        )));
+    }
+    let ordering_s = t0.elapsed().as_secs_f64();
     let mut x = vec![0.0; sys.b.len()];
     let st = s.solve(&sys.a, &sys.b, &mut x)?;
     Ok(PpeRow {
-        dim,
+        dim: D,
         solver: s.name(),
         unknowns: st.unknowns,
         nnz: st.nnz,
-        setup_s: st.setup_s,
+        setup_s: st.setup_s + ordering_s,
         factor_s: st.factor_s,
         solve_s: st.solve_s,
         iterations: st.iterations,

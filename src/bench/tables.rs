@@ -27,7 +27,7 @@ pub fn table(
     if what == "ppe" {
         emit!(
             out,
-            "PPE of the first step of a still-water tank, solved from p = 0 to a relative residual of 1e-8 by a fresh solver (no cached analysis), {} threads; last column: time over the first row of the size (cholesky where it fits)",
+            "PPE of the first step of a still-water tank, solved from p = 0 to a relative residual of 1e-8 by a fresh solver (no cached analysis; Cholesky with the nested-dissection order a run gives it, its time in the set-up), {} threads; last column: time over the first row of the size (cholesky where it fits)",
             rayon::current_num_threads()
         );
         emit!(
@@ -41,56 +41,10 @@ pub fn table(
             .map(|(d, e)| (d, 10usize.pow(e)))
             .collect();
         for (dim, n) in cases {
-            let sys = if dim == 2 {
-                crate::bench::ppe_system::<2>(n)?
+            if dim == 2 {
+                ppe_rows::<2>(n, export, out)?;
             } else {
-                crate::bench::ppe_system::<3>(n)?
-            };
-            if let Some(dir) = export {
-                export_system(dir, dim, n, &sys)?;
-            }
-            let mut baseline = None;
-            for solver in SolverKind::ALL {
-                // A Cholesky factor of a 3-D system of 10^6 unknowns does not fit in memory here.
-                let direct = matches!(solver, SolverKind::Cholesky | SolverKind::CholeskyParallel);
-                if direct && (dim == 3 && n > 100_000 || n > 1_000_000) {
-                    emit!(
-                        out,
-                        "| {dim} | {} | {} | {} | skipped: a direct factor of this size does not fit | — | — | — | — | — | — | — |",
-                        solver.name(),
-                        sys.b.len(),
-                        sys.a.nnz()
-                    );
-                    continue;
-                }
-                match crate::bench::ppe_solve(dim, &sys, solver) {
-                    Ok(r) => {
-                        let base = *baseline.get_or_insert(r.total_s());
-                        emit!(
-                            out,
-                            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1e} | {:.2} |",
-                            r.dim,
-                            r.solver,
-                            r.unknowns,
-                            r.nnz,
-                            r.setup_s * 1e3,
-                            r.factor_s * 1e3,
-                            r.solve_s * 1e3,
-                            r.total_s() * 1e3,
-                            r.total_s() * 1e6 / r.unknowns.max(1) as f64,
-                            r.iterations,
-                            r.residual,
-                            r.total_s() / base
-                        )
-                    }
-                    Err(e) => emit!(
-                        out,
-                        "| {dim} | {} | {} | {} | failed: {e} | — | — | — | — | — | — | — |",
-                        solver.name(),
-                        sys.b.len(),
-                        sys.a.nnz()
-                    ),
-                }
+                ppe_rows::<3>(n, export, out)?;
             }
         }
         return Ok(());
@@ -271,6 +225,63 @@ pub fn table(
                 r.traverse_s / r.n as f64 * 1e9,
                 total * 1e3
             );
+        }
+    }
+    Ok(())
+}
+
+/// The PPE table's rows of the tank of about `n` particles in `D` dimensions, one per solver.
+fn ppe_rows<const D: usize>(
+    n: usize,
+    export: Option<&Path>,
+    out: &mut dyn FnMut(&str),
+) -> Result<(), SimError> {
+    let bench = crate::bench::ppe_system::<D>(n)?;
+    let sys = &bench.sys;
+    if let Some(dir) = export {
+        export_system(dir, D, n, sys)?;
+    }
+    let mut baseline = None;
+    for solver in SolverKind::ALL {
+        // A Cholesky factor of a 3-D system of 10^6 unknowns does not fit in memory here.
+        let direct = matches!(solver, SolverKind::Cholesky | SolverKind::CholeskyParallel);
+        if direct && (D == 3 && n > 100_000 || n > 1_000_000) {
+            emit!(
+                out,
+                "| {D} | {} | {} | {} | skipped: a direct factor of this size does not fit | — | — | — | — | — | — | — |",
+                solver.name(),
+                sys.b.len(),
+                sys.a.nnz()
+            );
+            continue;
+        }
+        match crate::bench::ppe_solve(&bench, solver) {
+            Ok(r) => {
+                let base = *baseline.get_or_insert(r.total_s());
+                emit!(
+                    out,
+                    "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1e} | {:.2} |",
+                    r.dim,
+                    r.solver,
+                    r.unknowns,
+                    r.nnz,
+                    r.setup_s * 1e3,
+                    r.factor_s * 1e3,
+                    r.solve_s * 1e3,
+                    r.total_s() * 1e3,
+                    r.total_s() * 1e6 / r.unknowns.max(1) as f64,
+                    r.iterations,
+                    r.residual,
+                    r.total_s() / base
+                )
+            }
+            Err(e) => emit!(
+                out,
+                "| {D} | {} | {} | {} | failed: {e} | — | — | — | — | — | — | — |",
+                solver.name(),
+                sys.b.len(),
+                sys.a.nnz()
+            ),
         }
     }
     Ok(())
