@@ -8,9 +8,10 @@ use isph::scene::Scene;
 use isph::sim::Simulation;
 
 #[test]
-#[ignore = "aim missed (issue 16, G8): the unresolved coupling lets all 960 melt particles fall \
-            through the 5 mm bed to the floor by t = 0.05 s (penetration 10 d, aim < 1 d); needs \
-            grains as moving boundary particles of the fluid"]
+#[ignore = "aim missed (issue 16, G8): the unresolved coupling lets the melt fall through the 5 mm \
+            bed to the floor by t = 0.05 s (lowest melt particle 12.7 d into the bed at 0.1 s, i.e. \
+            1.08 mm into the floor walls, 2 removed as lone escapers; aim < 1 d); needs grains as \
+            moving boundary particles of the fluid"]
 fn molten_flux_pools_on_a_powder_bed() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(
