@@ -73,7 +73,8 @@ impl SolverKind {
 /// systems up to [`AutoSolver::DIRECT_MAX`] unknowns (at 10^4 it ties with AMG-PCG, 34 ms each;
 /// at 10^5 AMG-PCG takes 0.66 of its time), AMG-PCG above, and AMG-PCG for every system with
 /// more than [`AutoSolver::COMPACT_ROW`] non-zeros per row (3-D stencils: a Cholesky factor of
-/// 1.6 × 10^4 unknowns already takes 9× AMG-PCG's time, at 1.2 × 10^5 ninety times).
+/// 1.6 × 10^4 unknowns already takes 9× AMG-PCG's time with AMD, 3-5× with the nested-dissection
+/// order; at 1.2 × 10^5 ninety times with AMD, and the order cuts the factor to 0.27 of that).
 pub struct AutoSolver {
     direct: Cholesky,
     iterative: Pcg,
