@@ -330,12 +330,13 @@ fn load(scene: &Path, set: &[String]) -> Result<Scene> {
     Ok(Scene::load(scene, set)?)
 }
 
-/// A stop flag that Ctrl-C sets: runs and studies finish cleanly with what they have.
+/// A stop flag that SIGINT (Ctrl-C), SIGTERM and SIGHUP set: runs and studies finish cleanly with
+/// what they have (ctrlc's `termination` feature adds the last two).
 fn stop_flag() -> Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-        .context("installing the Ctrl-C handler")?;
+        .context("installing the SIGINT/SIGTERM/SIGHUP handler")?;
     Ok(stop)
 }
 

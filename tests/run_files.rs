@@ -1,5 +1,5 @@
 //! MCAP run files: frames and diagnostics round-trip exactly; a run stopped by the stop flag or by
-//! SIGINT leaves a finished, readable file; VTK export writes arrays that decode to the frame data.
+//! SIGINT, SIGTERM and SIGHUP leave a finished, readable file; VTK export writes arrays that decode to the frame data.
 
 use base64::Engine;
 use isph::output::{FieldData, Frame, McapWriter, RunFile};
@@ -123,10 +123,18 @@ fn interrupted_run_leaves_a_readable_file() {
     assert!((t_last - 0.25).abs() < 1e-9, "last frame at {t_last}");
 }
 
+/// SIGINT (Ctrl-C), SIGTERM (`kill`, `timeout`, a batch system's time limit) and SIGHUP (a closed
+/// terminal) each end a run cleanly: a finished file whose `isph.end` says `interrupted`.
 #[test]
-fn sigint_to_the_binary_leaves_a_readable_file() {
+fn a_signal_to_the_binary_leaves_a_readable_file() {
+    for signal in ["INT", "TERM", "HUP"] {
+        signal_leaves_a_readable_file(signal);
+    }
+}
+
+fn signal_leaves_a_readable_file(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("sigint.mcap");
+    let path = dir.path().join(format!("sig{signal}.mcap"));
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/static_tank.toml");
     // A long run with tiny steps, so that the signal arrives mid-run.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
@@ -150,14 +158,23 @@ fn sigint_to_the_binary_leaves_a_readable_file() {
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
     let killed = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());
     let status = child.wait().unwrap();
-    assert!(!status.success(), "an interrupted run exits non-zero");
-    let s = RunFile::open(&path).unwrap().summary().unwrap();
-    assert_eq!(s.metadata["isph.end"]["status"], "interrupted");
+    assert!(
+        !status.success(),
+        "SIG{signal}: an interrupted run exits non-zero"
+    );
+    let s = RunFile::open(&path)
+        .unwrap_or_else(|e| panic!("SIG{signal}: {e}"))
+        .summary()
+        .unwrap();
+    assert_eq!(
+        s.metadata["isph.end"]["status"], "interrupted",
+        "SIG{signal}"
+    );
     assert!(
         s.frames >= 2 && s.steps > 0,
         "{} frames, {} steps",
