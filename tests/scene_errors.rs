@@ -219,3 +219,16 @@ fn dem_negative_gas_conductivity() {
 fn dem_with_a_fluid_in_two_dimensions() {
     assert_refused("bad_dem_fluid_2d.toml", &["`dem`", "2-D", "3-D model"]);
 }
+
+/// A fixed step that would take more than 10^9 steps to t_end (issue 18: `--set time.dt=1e-30`
+/// used to pass `isph check`) is refused with the count, unless `time.max_steps` bounds the run.
+#[test]
+fn an_absurd_step_count_is_refused_unless_bounded() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let e = Scene::load(&path, &["time.dt=1e-30".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time.dt") && e.contains("steps"), "{e}");
+    Scene::load(&path, &["time.dt=1e-30".into(), "time.max_steps=10".into()]).unwrap();
+    Scene::load(&path, &["time.dt=1e-8".into()]).unwrap();
+}

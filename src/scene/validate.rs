@@ -3,6 +3,10 @@
 
 use super::*;
 
+/// Most steps a fixed `time.dt` may take to `t_end` without `time.max_steps` (issue 18: absurd
+/// runs are refused with the number).
+pub const MAX_FIXED_STEPS: f64 = 1e9;
+
 impl Scene {
     /// Checks every value that can be checked without building particles.
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -59,6 +63,21 @@ impl Scene {
         positive("time.t_end", t.t_end)?;
         if let Some(dt) = t.dt {
             positive("time.dt", dt)?;
+            // A fixed step that cannot reach t_end in any sane time is a typo, not a run:
+            // refused unless time.max_steps bounds the run explicitly.
+            let steps = (t.t_end / dt).ceil();
+            if steps > MAX_FIXED_STEPS && t.max_steps.is_none() {
+                return Err(SceneError::invalid(
+                    "time.dt",
+                    dt,
+                    format!(
+                        "gives {steps:.3e} steps to t_end = {:e} s, more than {MAX_FIXED_STEPS:.0e} \
+                         (28 h even at 0.1 ms a step); raise time.dt, lower time.t_end, or set \
+                         time.max_steps to run that many steps anyway",
+                        t.t_end
+                    ),
+                ));
+            }
         }
         if let Some(c) = t.cfl
             && !(c > 0.0 && c <= 1.0)
