@@ -484,6 +484,10 @@ fn info(file: &Path, show_scene: bool) -> Result<()> {
                 msg
             );
         }
+        None if s.truncated => println!(
+            "  status: truncated — the file ends without its footer (the run was killed); what \
+             follows was read from its complete records"
+        ),
         None => println!("  status: unknown (no end record: the writer did not finish)"),
     }
     println!("  channels:");

@@ -349,3 +349,56 @@ fn the_frame_after_a_failure_is_the_last_good_state_of_every_module() {
     }
     assert_eq!(last.fields.len(), expected.fields.len());
 }
+
+/// `kill -9` mid-run (or a power loss) leaves a file without its footer: it still opens, reports
+/// itself truncated, and every frame and diagnostics record of its complete chunks reads back
+/// (issue 18, item 1). A frame is written every step here so that chunks (4 MB) fill quickly.
+#[test]
+fn a_killed_run_leaves_a_readable_truncated_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("killed.mcap");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "time.t_end=100",
+            "--set",
+            "time.output_interval=1e-3",
+            "--out",
+        ])
+        .arg(&path)
+        .arg(&scene)
+        .spawn()
+        .unwrap();
+    // Wait for at least two chunks on disk (or give up after 60 s).
+    let mut waited = 0;
+    while waited < 600 && std::fs::metadata(&path).map_or(0, |m| m.len()) < 9 << 20 {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        waited += 1;
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let run = RunFile::open(&path).unwrap();
+    let s = run.summary().unwrap();
+    assert!(s.truncated);
+    assert!(!s.metadata.contains_key("isph.end"));
+    assert!(
+        s.frames >= 10 && s.steps >= 10,
+        "{} frames, {} steps",
+        s.frames,
+        s.steps
+    );
+    let frames = run.frames().unwrap();
+    assert_eq!(frames.len() as u64, s.frames);
+    assert!(frames.iter().all(|f| f.len() == 2468));
+    assert!(frames.windows(2).all(|w| w[1].t > w[0].t));
+    assert_eq!(run.diagnostics().unwrap().len() as u64, s.steps);
+    println!(
+        "killed run: {} frames and {} steps read from a truncated file of {} bytes",
+        s.frames,
+        s.steps,
+        std::fs::metadata(&path).unwrap().len()
+    );
+}

@@ -8,7 +8,9 @@
 //!
 //! Metadata records: `isph` (program version, scene name, dimension and the resolved scene TOML) at the
 //! start, `isph.end` (status `completed`, `interrupted` or `failed`, with the message) when the run
-//! stops. A run that stops on an error or Ctrl-C still finishes the file, so it stays readable.
+//! stops. A run that stops on an error, SIGINT, SIGTERM or SIGHUP still finishes the file, so it
+//! stays readable; a file whose writer was killed outright (no footer) is read up to its first
+//! incomplete record and reported as truncated.
 
 use super::frame::{FieldData, Frame};
 use base64::Engine;
@@ -284,6 +286,8 @@ impl McapWriter {
 pub struct RunFile {
     path: PathBuf,
     bytes: Vec<u8>,
+    /// The file does not end with the MCAP magic: its writer was killed before finishing it.
+    truncated: bool,
 }
 
 /// Facts about a run file, as printed by `isph info`.
@@ -301,6 +305,9 @@ pub struct RunSummary {
     pub steps: u64,
     /// Metadata records by name.
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// The file ends without its footer (the run was killed, e.g. by `kill -9` or a power loss):
+    /// everything above was read from its complete records, up to the first incomplete one.
+    pub truncated: bool,
 }
 
 impl RunFile {
@@ -310,10 +317,25 @@ impl RunFile {
             path: path.to_path_buf(),
             source,
         })?;
+        let truncated = !bytes.ends_with(mcap::MAGIC);
         Ok(RunFile {
             path: path.to_path_buf(),
             bytes,
+            truncated,
         })
+    }
+
+    /// A reader error: in a truncated file the first incomplete record ends the reading (`Ok`,
+    /// the caller stops there); in a finished file it is an error.
+    fn end_of_truncated(&self, source: mcap::McapError) -> Result<(), OutputError> {
+        if self.truncated {
+            Ok(())
+        } else {
+            Err(OutputError::Mcap {
+                path: self.path.clone(),
+                source,
+            })
+        }
     }
 
     fn format(&self, message: impl Into<String>) -> OutputError {
@@ -333,10 +355,13 @@ impl RunFile {
             source,
         })?;
         for msg in stream {
-            let msg = msg.map_err(|source| OutputError::Mcap {
-                path: self.path.clone(),
-                source,
-            })?;
+            let msg = match msg {
+                Ok(m) => m,
+                Err(e) => {
+                    self.end_of_truncated(e)?;
+                    break;
+                }
+            };
             let schema = msg
                 .channel
                 .schema
@@ -363,10 +388,13 @@ impl RunFile {
                 source,
             })?;
         for rec in reader {
-            let rec = rec.map_err(|source| OutputError::Mcap {
-                path: self.path.clone(),
-                source,
-            })?;
+            let rec = match rec {
+                Ok(r) => r,
+                Err(e) => {
+                    self.end_of_truncated(e)?;
+                    break;
+                }
+            };
             if let mcap::records::Record::Metadata(m) = rec {
                 out.insert(m.name, m.metadata);
             }
@@ -378,6 +406,7 @@ impl RunFile {
     pub fn summary(&self) -> Result<RunSummary, OutputError> {
         let mut s = RunSummary {
             metadata: self.metadata()?,
+            truncated: self.truncated,
             ..Default::default()
         };
         let mut first_len = None;
