@@ -1,0 +1,128 @@
+//! Determinism across thread counts (issue 18, item 4): the same scene run by the binary with
+//! `--threads 1` and `--threads 2` writes identical frames, bit for bit, and identical per-step
+//! diagnostics but for the wall times (`wall_*` keys) — for each pressure scheme and solver, the
+//! DEM, the thermal step and a scene coupling all three.
+
+use isph::output::frame::{FieldData, Frame};
+use isph::output::mcap::RunFile;
+use std::path::Path;
+
+/// Runs `case` (a file of cases/ with `--set`/`--scheme` arguments) at 1 and 2 threads and
+/// compares the two run files.
+fn same_at_one_and_two_threads(case: &str, args: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(case);
+    let run = |threads: &str| {
+        let path = dir.path().join(format!("t{threads}.mcap"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
+            .args(["--threads", threads, "run", "--quiet"])
+            .args(args)
+            .arg("--out")
+            .arg(&path)
+            .arg(&scene)
+            .status()
+            .unwrap();
+        assert!(
+            status.success(),
+            "{case} {args:?} at {threads} threads failed"
+        );
+        RunFile::open(&path).unwrap()
+    };
+    let (one, two) = (run("1"), run("2"));
+    let (f1, f2) = (one.frames().unwrap(), two.frames().unwrap());
+    assert!(f1.len() >= 2, "{case}: {} frames", f1.len());
+    assert_eq!(f1.len(), f2.len(), "{case} {args:?}: frame counts");
+    for (a, b) in f1.iter().zip(&f2) {
+        assert!(
+            same_bits(a, b),
+            "{case} {args:?}: frame at t = {} differs",
+            a.t
+        );
+    }
+    let strip = |mut v: serde_json::Value| {
+        if let Some(m) = v.as_object_mut() {
+            m.retain(|k, _| !k.starts_with("wall_"));
+        }
+        v
+    };
+    let (d1, d2) = (one.diagnostics().unwrap(), two.diagnostics().unwrap());
+    assert_eq!(d1.len(), d2.len(), "{case} {args:?}: step counts");
+    for (k, (a, b)) in d1.into_iter().zip(d2).enumerate() {
+        assert_eq!(
+            strip(a),
+            strip(b),
+            "{case} {args:?}: diagnostics of step {}",
+            k + 1
+        );
+    }
+}
+
+/// Frames equal bit for bit (a NaN, the temperature of a particle without one, equals itself).
+fn same_bits(a: &Frame, b: &Frame) -> bool {
+    a.t.to_bits() == b.t.to_bits()
+        && a.step == b.step
+        && a.fields.len() == b.fields.len()
+        && a.fields.iter().zip(&b.fields).all(|((na, fa), (nb, fb))| {
+            na == nb
+                && match (fa, fb) {
+                    (FieldData::F64(x), FieldData::F64(y)) => {
+                        x.len() == y.len()
+                            && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+                    }
+                    _ => fa == fb,
+                }
+        })
+}
+
+#[test]
+fn the_projection_is_the_same_at_one_and_two_threads_with_every_solver() {
+    for solver in ["cholesky", "pcg-ic0", "pcg-amg", "pcg-jacobi"] {
+        same_at_one_and_two_threads(
+            "dam_break_2d.toml",
+            &[
+                "--set",
+                "time.t_end=0.05",
+                "--scheme",
+                &format!("ppe:{solver}"),
+            ],
+        );
+    }
+}
+
+#[test]
+fn the_explicit_schemes_are_the_same_at_one_and_two_threads() {
+    same_at_one_and_two_threads(
+        "dam_break_2d.toml",
+        &["--set", "time.t_end=0.05", "--scheme", "homogenise"],
+    );
+    same_at_one_and_two_threads(
+        "dam_break_2d.toml",
+        &["--set", "time.t_end=0.02", "--scheme", "wcsph"],
+    );
+}
+
+#[test]
+fn dem_thermal_and_coupled_scenes_are_the_same_at_one_and_two_threads() {
+    same_at_one_and_two_threads(
+        "dem_settling_3d.toml",
+        &[
+            "--set",
+            "time.t_end=0.005",
+            "--set",
+            "time.output_interval=0.001",
+        ],
+    );
+    same_at_one_and_two_threads("melting_block_2d.toml", &["--set", "time.t_end=0.05"]);
+    // Fluid, grains and heat in one scene (molten flux on a powder bed).
+    same_at_one_and_two_threads(
+        "melt_on_bed_3d.toml",
+        &[
+            "--set",
+            "time.t_end=0.005",
+            "--set",
+            "time.output_interval=0.001",
+        ],
+    );
+}
