@@ -123,6 +123,20 @@ fn interrupted_run_leaves_a_readable_file() {
     assert!((t_last - 0.25).abs() < 1e-9, "last frame at {t_last}");
 }
 
+/// `isph run --quiet` of the project's `scene` with `--set` values, writing `out`, in the background.
+fn spawn_run(scene: &str, set: &[&str], out: &Path) -> std::process::Child {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_isph"));
+    cmd.args(["run", "--quiet"]);
+    for s in set {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--out")
+        .arg(out)
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(scene))
+        .spawn()
+        .unwrap()
+}
+
 /// SIGINT (Ctrl-C), SIGTERM (`kill`, `timeout`, a batch system's time limit) and SIGHUP (a closed
 /// terminal) each end a run cleanly: a finished file whose `isph.end` says `interrupted`.
 #[test]
@@ -135,22 +149,12 @@ fn a_signal_to_the_binary_leaves_a_readable_file() {
 fn signal_leaves_a_readable_file(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join(format!("sig{signal}.mcap"));
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/static_tank.toml");
     // A long run with tiny steps, so that the signal arrives mid-run.
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
-        .args([
-            "run",
-            "--quiet",
-            "--set",
-            "time.dt=1e-6",
-            "--set",
-            "time.t_end=100",
-            "--out",
-        ])
-        .arg(&path)
-        .arg(&scene)
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(
+        "tests/scenes/static_tank.toml",
+        &["time.dt=1e-6", "time.t_end=100"],
+        &path,
+    );
     let mut waited = 0;
     while waited < 200 && RunFile::open(&path).is_err() {
         std::thread::sleep(std::time::Duration::from_millis(50));
@@ -357,21 +361,11 @@ fn the_frame_after_a_failure_is_the_last_good_state_of_every_module() {
 fn a_killed_run_leaves_a_readable_truncated_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("killed.mcap");
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
-        .args([
-            "run",
-            "--quiet",
-            "--set",
-            "time.t_end=100",
-            "--set",
-            "time.output_interval=1e-3",
-            "--out",
-        ])
-        .arg(&path)
-        .arg(&scene)
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(
+        "cases/tank_2d.toml",
+        &["time.t_end=100", "time.output_interval=1e-3"],
+        &path,
+    );
     // Wait for at least two chunks on disk (or give up after 60 s).
     let mut waited = 0;
     while waited < 600 && std::fs::metadata(&path).map_or(0, |m| m.len()) < 9 << 20 {
