@@ -63,6 +63,14 @@ enum Cmd {
         #[arg(long)]
         scene: bool,
     },
+    /// Write a finished copy of a truncated run file (its writer was killed, e.g. by kill -9).
+    Repair {
+        /// Truncated MCAP run file.
+        file: PathBuf,
+        /// The finished copy.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Export a run file's frames for ParaView.
     Export {
         /// MCAP run file.
@@ -190,6 +198,17 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Cmd::Check { scene, set } => check(&scene, &set),
         Cmd::Info { file, scene } => info(&file, scene),
+        Cmd::Repair { file, out } => {
+            let s = isph::output::mcap::repair(&file, &out)?;
+            println!(
+                "{}: {} frames and {} steps of {} in a finished file",
+                out.display(),
+                s.frames,
+                s.steps,
+                file.display()
+            );
+            Ok(())
+        }
         Cmd::Export { file, vtk } => export(&file, &vtk),
         Cmd::Validate {
             case,

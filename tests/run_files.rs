@@ -355,8 +355,8 @@ fn the_frame_after_a_failure_is_the_last_good_state_of_every_module() {
 }
 
 /// `kill -9` mid-run (or a power loss) leaves a file without its footer: it still opens, reports
-/// itself truncated, and every frame and diagnostics record of its complete chunks reads back
-/// (issue 18, item 1). A frame is written every step here so that chunks (4 MB) fill quickly.
+/// itself truncated, and every frame and diagnostics record of its complete chunks reads back;
+/// `isph repair` turns it into a finished file with the same content (issue 18, item 1). A frame is written every step here so that chunks (4 MB) fill quickly.
 #[test]
 fn a_killed_run_leaves_a_readable_truncated_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -389,6 +389,24 @@ fn a_killed_run_leaves_a_readable_truncated_file() {
     assert!(frames.iter().all(|f| f.len() == 2468));
     assert!(frames.windows(2).all(|w| w[1].t > w[0].t));
     assert_eq!(run.diagnostics().unwrap().len() as u64, s.steps);
+    // `isph repair` writes a finished copy with the same frames and steps.
+    let fixed = dir.path().join("repaired.mcap");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_isph"))
+        .arg("repair")
+        .arg(&path)
+        .arg("--out")
+        .arg(&fixed)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let repaired = RunFile::open(&fixed).unwrap();
+    let r = repaired.summary().unwrap();
+    assert!(!r.truncated);
+    assert_eq!(r.metadata["isph.end"]["status"], "truncated");
+    assert_eq!(r.metadata["isph"], s.metadata["isph"]);
+    assert_eq!((r.frames, r.steps), (s.frames, s.steps));
+    assert!(repaired.frames().unwrap() == frames);
+    assert!(isph::output::mcap::repair(&fixed, &dir.path().join("again.mcap")).is_err());
     println!(
         "killed run: {} frames and {} steps read from a truncated file of {} bytes",
         s.frames,

@@ -268,6 +268,35 @@ impl McapWriter {
         Ok(())
     }
 
+    /// Copies one message of a run file as it is (topic `/particles` or `/diagnostics`, its log
+    /// time and sequence): [`repair`]'s path.
+    fn write_raw(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        sequence: u32,
+        data: &[u8],
+    ) -> Result<(), OutputError> {
+        let channel_id = if topic == PARTICLES_TOPIC {
+            self.particles
+        } else if topic == DIAGNOSTICS_TOPIC {
+            self.diagnostics
+        } else {
+            return Err(OutputError::Format {
+                path: self.path.clone(),
+                message: format!("unknown topic {topic}"),
+            });
+        };
+        let header = MessageHeader {
+            channel_id,
+            sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        let r = self.writer()?.write_to_known_channel(&header, data);
+        r.map_err(|e| self.mcap_err(e))
+    }
+
     /// Writes the end metadata and the summary; the file is complete afterwards.
     pub fn finish(&mut self, end: BTreeMap<String, String>) -> Result<(), OutputError> {
         if let Some(mut w) = self.writer.take() {
@@ -280,6 +309,37 @@ impl McapWriter {
         }
         Ok(())
     }
+}
+
+/// Writes `out`, a finished copy of the truncated run file `file` (its writer was killed): the
+/// start metadata, every message up to the first incomplete record, the summary, and an `isph.end`
+/// of status `truncated` that says how far the run got. Refuses a file that is not truncated.
+pub fn repair(file: &Path, out: &Path) -> Result<RunSummary, OutputError> {
+    let run = RunFile::open(file)?;
+    if !run.truncated {
+        return Err(run.format("the file is finished (it ends with its footer): nothing to repair"));
+    }
+    let metadata = run.metadata()?;
+    let start = metadata.get("isph").cloned().unwrap_or_default();
+    let mut w = McapWriter::create(out, start)?;
+    let mut last = 0u64;
+    run.for_each_message(|topic, _, t, seq, data| {
+        last = last.max(t);
+        w.write_raw(topic, t, seq, data)
+    })?;
+    let end = BTreeMap::from([
+        ("status".to_string(), "truncated".to_string()),
+        (
+            "message".to_string(),
+            format!(
+                "repaired from {}: its writer was killed; the run reached at least t = {:.6e} s",
+                file.display(),
+                last as f64 * 1e-9
+            ),
+        ),
+    ]);
+    w.finish(end)?;
+    RunFile::open(out)?.summary()
 }
 
 /// A run file read back.
