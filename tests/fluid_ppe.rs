@@ -112,8 +112,8 @@ fn closed_box_without_free_surface_is_solved_not_refused() {
 }
 
 #[test]
-#[ignore = "aim missed (issue 12): front RMS 0.219 at a/20 against the bound 0.2; the front converges \
-            (successive differences 0.047, 0.028 at a/40, a/80) to one that leads the experiment by \
+#[ignore = "aim missed (issue 12): front RMS 0.243 at a/20 against the bound 0.2; the front converges \
+            (successive differences 0.034, 0.023 at a/40, a/80) to one that leads the experiment by \
             ΔT ≈ 0.2-0.25 from T ≈ 0.8 on; see dam_break_front_converges_under_refinement"]
 fn dam_break_front_follows_martin_and_moyce() {
     use isph::study::validate;
