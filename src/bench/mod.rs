@@ -221,14 +221,9 @@ pub fn ppe_system<const D: usize>(n: usize) -> Result<PpeBench<D>, crate::sim::S
             "the bench tank has no pressure system",
         ))
     })?;
-    let positions = sys
-        .particle_of
-        .iter()
-        .map(|&a| sim.particles.x[a])
-        .collect();
     Ok(PpeBench {
         sys,
-        positions,
+        x: sim.particles.x,
         reach: sim.kernel.support(),
     })
 }
@@ -237,15 +232,15 @@ pub fn ppe_system<const D: usize>(n: usize) -> Result<PpeBench<D>, crate::sim::S
 pub struct PpeBench<const D: usize> {
     /// The system.
     pub sys: crate::fluid::ppe::PpeSystem,
-    /// Position of each unknown's particle.
-    pub positions: Vec<Vector<D>>,
+    /// The particles' positions.
+    pub x: Vec<Vector<D>>,
     /// The kernel support: the reach of a matrix coupling.
     pub reach: f64,
 }
 
 /// Solves the system with a fresh `solver` (no cached analysis) from p = 0, tolerance 1e-8. A
-/// solver that takes an elimination order gets the nested-dissection order a run hands it
-/// ([`crate::linalg::nested_dissection`]), its time counted in the set-up.
+/// solver that takes an elimination order gets the one a run hands it
+/// ([`crate::fluid::ppe::PpeSystem::elimination_order`]), its time counted in the set-up.
 pub fn ppe_solve<const D: usize>(
     bench: &PpeBench<D>,
     solver: crate::linalg::SolverKind,
@@ -254,10 +249,7 @@ pub fn ppe_solve<const D: usize>(
     let mut s = solver.build(1e-8, 10_000);
     let t0 = Instant::now();
     if s.uses_ordering(&sys.a) {
-        s.set_ordering(Some(crate::linalg::nested_dissection(
-            &bench.positions,
-            bench.reach,
-        )));
+        s.set_ordering(Some(sys.elimination_order(&bench.x, bench.reach)));
     }
     let ordering_s = t0.elapsed().as_secs_f64();
     let mut x = vec![0.0; sys.b.len()];

@@ -44,6 +44,16 @@ pub struct PpeSystem {
     pub pinned: usize,
 }
 
+impl PpeSystem {
+    /// A fill-reducing elimination order of the unknowns from their particles' positions `x`
+    /// (indexed by particle), couplings reaching `reach` ([`crate::linalg::nested_dissection`]):
+    /// what the projection hands a direct solver.
+    pub fn elimination_order<const D: usize>(&self, x: &[Vector<D>], reach: f64) -> Vec<usize> {
+        let positions: Vec<Vector<D>> = self.particle_of.iter().map(|&a| x[a]).collect();
+        crate::linalg::nested_dissection(&positions, reach)
+    }
+}
+
 /// Role of a particle in the PPE.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Role {

@@ -114,10 +114,8 @@ impl<const D: usize> PressureScheme<D> for Projection {
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
         if self.solver.uses_ordering(&sys.a) {
             // A fill-reducing order from the unknowns' positions, cheaper than the solver's own.
-            let positions: Vec<Vector<D>> = sys.particle_of.iter().map(|&a| parts.x[a]).collect();
-            let reach = pairs.kernel.support();
-            self.solver
-                .set_ordering(Some(crate::linalg::nested_dissection(&positions, reach)));
+            let order = sys.elimination_order(&parts.x, pairs.kernel.support());
+            self.solver.set_ordering(Some(order));
         }
         let stats = self
             .solver

@@ -6,7 +6,7 @@
 use crate::neighbours::{Domain, NeighbourList};
 use crate::operators::{self, Pairs};
 use crate::particles::{Kind, Particles, Vector};
-use crate::setup::{Body, SceneError, Shape};
+use crate::setup::{Body, SceneError, Shape, body_of_kind};
 use serde::{Deserialize, Serialize};
 
 /// A `[[regions]]` entry.
@@ -39,16 +39,7 @@ impl RegionSpec {
             ));
         }
         if let Some(carrier) = &self.rides_with {
-            match bodies.iter().find(|b| &b.name == carrier) {
-                Some(b) if b.kind == Kind::Driven => {}
-                _ => {
-                    return Err(SceneError::invalid(
-                        key("rides_with"),
-                        carrier,
-                        "must name a body of kind `driven`",
-                    ));
-                }
-            }
+            body_of_kind(bodies, &key("rides_with"), carrier, Kind::Driven)?;
         }
         Ok(())
     }
