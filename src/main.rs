@@ -35,7 +35,13 @@ enum Cmd {
     /// Run a scene and write an MCAP run file.
     Run {
         /// Scene file (TOML).
-        scene: PathBuf,
+        #[arg(required_unless_present = "restart")]
+        scene: Option<PathBuf>,
+        /// Continue this run file (finished, interrupted or killed) from its last checkpoint,
+        /// with the scene it holds; `--set` may change only time.t_end, time.max_steps and
+        /// time.checkpoint_interval. The file is rewritten unless --out names another.
+        #[arg(long, value_name = "RUN.mcap", conflicts_with_all = ["scene", "scheme"])]
+        restart: Option<PathBuf>,
         /// Output file (default: SCENE_NAME.mcap in the current directory).
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -187,6 +193,7 @@ fn dispatch(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Run {
             scene,
+            restart,
             out,
             mut set,
             scheme,
@@ -194,12 +201,16 @@ fn dispatch(cli: Cli) -> Result<()> {
             if let Some(s) = scheme {
                 set.extend(isph::study::compare::scheme_overrides(&s)?);
             }
-            run(&scene, out, &set, cli.quiet)
+            match (scene, restart) {
+                (_, Some(file)) => restart_run(&file, out, &set, cli.quiet),
+                (Some(scene), None) => run(&scene, out, &set, cli.quiet),
+                (None, None) => bail!("give a scene file or --restart RUN.mcap"),
+            }
         }
         Cmd::Check { scene, set } => check(&scene, &set),
         Cmd::Info { file, scene } => info(&file, scene),
         Cmd::Repair { file, out } => {
-            let s = isph::output::mcap::repair(&file, &out)?;
+            let s = isph::output::restart::repair(&file, &out)?;
             println!(
                 "{}: {} frames and {} steps of {} in a finished file",
                 out.display(),
@@ -382,6 +393,20 @@ fn run(scene_path: &Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> 
     let mut progress = Progress::new(quiet);
     let outcome = isph::run::run_to_file(scene, &out, &mut progress, &stop)?;
     progress.finish();
+    report_outcome(outcome, &out, quiet)
+}
+
+fn restart_run(file: &Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> Result<()> {
+    let out = out.unwrap_or_else(|| file.to_path_buf());
+    let stop = stop_flag()?;
+    let mut progress = Progress::new(quiet);
+    let outcome = isph::run::restart_to_file(file, &out, set, &mut progress, &stop)?;
+    progress.finish();
+    report_outcome(outcome, &out, quiet)
+}
+
+/// Prints how a run ended; an interrupted or failed run is an error of the command.
+fn report_outcome(outcome: isph::sim::RunOutcome, out: &Path, quiet: bool) -> Result<()> {
     if !quiet {
         eprintln!(
             "{}: {} steps to t = {:.6e} s in {:.2} s, {} frames -> {}",

@@ -4,6 +4,7 @@
 //! run (melting, solidification), so all particles live in one set and each module iterates over the
 //! kinds it owns.
 
+use crate::output::{StateError, StateReader, StateWriter};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
@@ -219,5 +220,84 @@ impl<const D: usize> Particles<D> {
             .filter(|&i| self.kind[i] == kind)
             .map(|i| 0.5 * self.mass[i] * self.v[i].norm_squared())
             .sum()
+    }
+}
+
+impl<const D: usize> Particles<D> {
+    /// Writes every column, the modules' included, into a checkpoint.
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.vectors("x", &self.x);
+        w.vectors("v", &self.v);
+        w.f64s("mass", self.mass.iter().copied());
+        w.f64s("rho", self.rho.iter().copied());
+        w.f64s("p", self.p.iter().copied());
+        w.u8s("kind", self.kind.iter().map(|&k| k as u8));
+        w.u16s("material", self.material.iter().copied());
+        w.u16s("body", self.body.iter().copied());
+        let f = &self.fluid;
+        w.f64s("fluid.rho0", f.rho0.iter().copied());
+        w.f64s("fluid.mu", f.mu.iter().copied());
+        w.flags("fluid.surface", &f.surface);
+        let d = &self.dem;
+        w.f64s("dem.radius", d.radius.iter().copied());
+        w.f64s("dem.inertia", d.inertia.iter().copied());
+        w.vectors("dem.omega", &d.omega);
+        let t = &self.thermal;
+        w.flags("thermal.active", &t.active);
+        w.flags("thermal.fixed", &t.fixed);
+        w.f64s("thermal.power", t.power.iter().copied());
+        w.f64s("thermal.enthalpy", t.enthalpy.iter().copied());
+        w.f64s("thermal.temperature", t.temperature.iter().copied());
+        w.flags("thermal.molten_once", &t.molten_once);
+    }
+
+    /// Reads the columns [`Particles::write_state`] wrote; every column must have an entry per
+    /// particle, or none (a module the scene does not use).
+    pub fn read_state(r: &mut StateReader) -> Result<Self, StateError> {
+        let x = r.vectors::<D>("x")?;
+        let n = x.len();
+        let mut p = Particles {
+            x,
+            v: StateReader::sized("v", r.vectors::<D>("v")?, n)?,
+            mass: StateReader::sized("mass", r.f64s("mass")?, n)?,
+            rho: StateReader::sized("rho", r.f64s("rho")?, n)?,
+            p: StateReader::sized("p", r.f64s("p")?, n)?,
+            ..Particles::default()
+        };
+        p.kind = StateReader::sized("kind", r.u8s("kind")?, n)?
+            .into_iter()
+            .map(|k| {
+                Kind::ALL
+                    .get(k as usize)
+                    .copied()
+                    .ok_or_else(|| StateError(format!("kind {k} is not a particle kind")))
+            })
+            .collect::<Result<_, _>>()?;
+        p.material = StateReader::sized("material", r.u16s("material")?, n)?;
+        p.body = StateReader::sized("body", r.u16s("body")?, n)?;
+        p.fluid = FluidColumns {
+            rho0: r.f64s("fluid.rho0")?,
+            mu: r.f64s("fluid.mu")?,
+            surface: r.flags("fluid.surface")?,
+        };
+        p.dem = DemColumns {
+            radius: r.f64s("dem.radius")?,
+            inertia: r.f64s("dem.inertia")?,
+            omega: r.vectors::<3>("dem.omega")?,
+        };
+        p.thermal = ThermalColumns {
+            active: r.flags("thermal.active")?,
+            fixed: r.flags("thermal.fixed")?,
+            power: r.f64s("thermal.power")?,
+            enthalpy: r.f64s("thermal.enthalpy")?,
+            temperature: r.f64s("thermal.temperature")?,
+            molten_once: r.flags("thermal.molten_once")?,
+        };
+        if !p.columns_agree() {
+            return Err(StateError(
+                "a module column's length differs from the particle count".into(),
+            ));
+        }
+        Ok(p)
     }
 }

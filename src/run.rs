@@ -30,6 +30,12 @@ impl Observer for McapObserver<'_> {
     fn progress(&mut self, t: f64, dt: f64, t_end: f64, step: u64) {
         self.progress.progress(t, dt, t_end, step);
     }
+    fn keeps_checkpoints(&self) -> bool {
+        true
+    }
+    fn checkpoint(&mut self, t: f64, step: u64, state: &[u8]) -> Result<(), OutputError> {
+        self.writer.write_checkpoint(t, step, state)
+    }
 }
 
 /// Start metadata of a run file: program version, scene name, dimension, resolved scene.
@@ -71,6 +77,85 @@ fn run_dim<const D: usize>(
     let writer = McapWriter::create(out, start_metadata(&sim.scene))?;
     let mut obs = McapObserver { writer, progress };
     let result = sim.run(&mut obs, stop);
+    finish(sim, obs, result)
+}
+
+/// Keys a restart may change: how far the run goes and how often it checkpoints, not its physics.
+pub const RESTART_KEYS: [&str; 3] = ["time.t_end", "time.max_steps", "time.checkpoint_interval"];
+
+/// Continues the run of `file` (finished, interrupted or killed) from its last checkpoint with
+/// the scene it holds and `overrides` of [`RESTART_KEYS`], writing `out`: the old file's messages
+/// up to the checkpoint, then the continued run. With `out` = `file` the new file is written
+/// beside it and moved over it when finished, so a restart that is itself killed leaves the old
+/// file whole. The frames are those an uninterrupted run writes, bit for bit.
+pub fn restart_to_file(
+    file: &Path,
+    out: &Path,
+    overrides: &[String],
+    progress: &mut dyn Observer,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, SimError> {
+    for o in overrides {
+        let key = o.split('=').next().unwrap_or("").trim();
+        if !RESTART_KEYS.contains(&key) {
+            return Err(SimError::Checkpoint(format!(
+                "--set {key}: a restart continues the same physics; it may change only {}",
+                RESTART_KEYS.join(", ")
+            )));
+        }
+    }
+    let run = crate::output::RunFile::open(file)?;
+    let metadata = run.metadata()?;
+    let text = metadata
+        .get("isph")
+        .and_then(|m| m.get("scene"))
+        .ok_or_else(|| SimError::Checkpoint(format!("{} holds no scene", file.display())))?;
+    let scene = Scene::parse(text, &file.display().to_string(), overrides)?;
+    scene.validate()?;
+    let same = out == file
+        || (out.exists() && std::fs::canonicalize(out).ok() == std::fs::canonicalize(file).ok());
+    let target = if same {
+        out.with_extension("restarting.mcap")
+    } else {
+        out.to_path_buf()
+    };
+    let result = match scene.dim {
+        2 => restart_dim::<2>(scene, &run, &target, progress, stop),
+        _ => restart_dim::<3>(scene, &run, &target, progress, stop),
+    };
+    if same && result.is_ok() {
+        std::fs::rename(&target, out).map_err(|source| OutputError::Io {
+            path: out.to_path_buf(),
+            source,
+        })?;
+    }
+    result
+}
+
+fn restart_dim<const D: usize>(
+    scene: Scene,
+    run: &crate::output::RunFile,
+    out: &Path,
+    progress: &mut dyn Observer,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, SimError> {
+    let mut sim = Simulation::<D>::new(scene)?;
+    let resumed = crate::output::restart::resume(run, out, start_metadata(&sim.scene))?;
+    let next_output = sim.restore(&resumed.state)?;
+    let mut obs = McapObserver {
+        writer: resumed.writer,
+        progress,
+    };
+    let result = sim.resume(&mut obs, stop, next_output);
+    finish(sim, obs, result)
+}
+
+/// Writes the end metadata of a run's file from its result.
+fn finish<const D: usize>(
+    sim: Simulation<D>,
+    mut obs: McapObserver,
+    result: Result<RunOutcome, SimError>,
+) -> Result<RunOutcome, SimError> {
     let (status, message, steps, t) = match &result {
         Ok(o) => (
             o.status.label(),

@@ -3,7 +3,6 @@
 //! diagnostics but for the wall times (`wall_*` keys) — for each pressure scheme and solver, the
 //! DEM, the thermal step and a scene coupling all three.
 
-use isph::output::frame::{FieldData, Frame};
 use isph::output::mcap::RunFile;
 use std::path::Path;
 
@@ -36,7 +35,7 @@ fn same_at_one_and_two_threads(case: &str, args: &[&str]) {
     assert_eq!(f1.len(), f2.len(), "{case} {args:?}: frame counts");
     for (a, b) in f1.iter().zip(&f2) {
         assert!(
-            same_bits(a, b),
+            a.same_bits(b),
             "{case} {args:?}: frame at t = {} differs",
             a.t
         );
@@ -57,23 +56,6 @@ fn same_at_one_and_two_threads(case: &str, args: &[&str]) {
             k + 1
         );
     }
-}
-
-/// Frames equal bit for bit (a NaN, the temperature of a particle without one, equals itself).
-fn same_bits(a: &Frame, b: &Frame) -> bool {
-    a.t.to_bits() == b.t.to_bits()
-        && a.step == b.step
-        && a.fields.len() == b.fields.len()
-        && a.fields.iter().zip(&b.fields).all(|((na, fa), (nb, fb))| {
-            na == nb
-                && match (fa, fb) {
-                    (FieldData::F64(x), FieldData::F64(y)) => {
-                        x.len() == y.len()
-                            && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
-                    }
-                    _ => fa == fb,
-                }
-        })
 }
 
 #[test]

@@ -6,67 +6,13 @@ use isph::particles::{Kind, Particles};
 use isph::scene::Scene;
 use isph::sim::Simulation;
 
-/// A 1.5 mm wire (3 × 3 sites at 0.5 mm, 8 layers) fed down at 0.1 m/s (3 layers per 15 ms, the
-/// paper's feed), its tip detaching every 15 ms as a droplet at 1.5 m/s and 2500 K. The wire
-/// conducts here (the paper's is adiabatic) so that heat flows from each droplet into the wire
-/// while they touch, and the energy account is tested across emissions: the total enthalpy is
-/// the initial one plus what the droplets brought, to round-off (no boundary takes heat).
-const WIRE: &str = r#"
-dim = 3
-dx = 0.0005
-gravity = [0.0, 0.0, -9.81]
-[domain]
-min = [-0.01, -0.01, -0.12]
-max = [0.01, 0.01, 0.02]
-[time]
-t_end = 0.05
-dt = 1e-4
-# Courant 0.35 at 1.5 m/s (0.31 at the 2 m/s the first droplet reaches); the default 0.2 would ask
-# for 8.7e-5 s, and at 5e-5 s the per-step balance, relative to a step's smaller heat, reads 1.2e-10.
-cfl = 0.35
-output_interval = 0.01
-[[materials]]
-name = "wire"
-density = 7800.0
-[[materials]]
-name = "steel"
-density = 7000.0
-viscosity = 6e-3
-[[bodies]]
-name = "wire"
-kind = "driven"
-material = "wire"
-motion = { velocity = [0.0, 0.0, -0.1] }
-shape = { type = "cylinder", base = [0.0, 0.0, 0.008], axis = [0.0, 0.0, 1.0], radius = 0.00075, length = 0.004 }
-[[bodies]]
-name = "droplets"
-kind = "fluid"
-material = "steel"
-shape = { type = "empty" }
-[fluid]
-scheme = "ppe"
-solver = "cholesky"
-shifting = false
-[thermal]
-solver = "cholesky"
-[[thermal.materials]]
-material = "wire"
-conductivity = 30.0
-specific_heat = 500.0
-[[thermal.materials]]
-material = "steel"
-conductivity = 30.0
-specific_heat = 800.0
-melting_point = 1750.0
-latent_heat = 2.7e5
-[droplets]
-wire = "wire"
-period = 0.015
-layers = 3
-speed = 1.5
-temperature = 2500.0
-body = "droplets"
-"#;
+/// The wire scene (tests/scenes/droplet_wire_3d.toml): a 1.5 mm wire fed down at 0.1 m/s, its tip
+/// detaching every 15 ms as a droplet at 1.5 m/s and 2500 K.
+fn wire_scene() -> String {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/droplet_wire_3d.toml");
+    std::fs::read_to_string(path).expect("tests/scenes/droplet_wire_3d.toml")
+}
 
 /// What the wire run measured ([`shed_droplets`]).
 struct Shedding {
@@ -100,7 +46,7 @@ fn a_released_droplet_falls_freely() {
 }
 
 fn shed_droplets() -> Shedding {
-    let scene = Scene::parse(WIRE, "wire", &[]).unwrap();
+    let scene = Scene::parse(&wire_scene(), "wire", &[]).unwrap();
     scene.validate().unwrap();
     let mut sim = Simulation::<3>::new(scene).unwrap();
     let wire_count = sim.particles.len();

@@ -406,7 +406,7 @@ fn a_killed_run_leaves_a_readable_truncated_file() {
     assert_eq!(r.metadata["isph"], s.metadata["isph"]);
     assert_eq!((r.frames, r.steps), (s.frames, s.steps));
     assert!(repaired.frames().unwrap() == frames);
-    assert!(isph::output::mcap::repair(&fixed, &dir.path().join("again.mcap")).is_err());
+    assert!(isph::output::restart::repair(&fixed, &dir.path().join("again.mcap")).is_err());
     println!(
         "killed run: {} frames and {} steps read from a truncated file of {} bytes",
         s.frames,

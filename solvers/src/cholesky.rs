@@ -59,9 +59,11 @@ impl LinearSolver for Cholesky {
         }
     }
 
-    /// Takes `order` for the next symbolic analyses (a repeated pattern keeps its analysis); an
-    /// order that is not a permutation is refused (AMD is used instead), so a caller's mistake
-    /// costs fill, never a wrong factor.
+    /// Takes `order` for the next symbolic analyses; an order that is not a permutation is
+    /// refused (AMD is used instead), so a caller's mistake costs fill, never a wrong factor. A
+    /// cached analysis is reused only for the same pattern *and* the same order, so a solve
+    /// depends on its matrix and order alone, never on the systems before it (a run restarted
+    /// from a checkpoint then factorises exactly as the uninterrupted run did).
     fn set_ordering(&mut self, order: Option<Vec<usize>>) {
         if self.ordering.as_ref().map(|(fwd, _)| fwd) == order.as_ref() {
             return;
@@ -76,9 +78,7 @@ impl LinearSolver for Cholesky {
             }
             Some((fwd, inv))
         });
-        // A cached analysis stays: made with another order, it is still an exact analysis of its
-        // pattern, and a still tank (same pattern, an order that may flip between rows of equal
-        // height) keeps reusing it.
+        self.cached = None;
     }
 
     fn uses_ordering(&self, _a: &CsMat<f64>) -> bool {

@@ -139,6 +139,35 @@ fn symbolic_analysis_is_reused_only_for_the_same_pattern() {
     assert!(max_diff(&x3, &x4) < 1e-14);
 }
 
+#[test]
+fn a_solve_depends_on_its_matrix_and_order_alone() {
+    // A run restarted from a checkpoint has a fresh solver: its first solve must give the bits the
+    // uninterrupted run's solver gave, whose cache held an analysis made with another order.
+    let (a, b, _) = poisson(2, 20);
+    let n = b.len();
+    let forward: Vec<usize> = (0..n).collect();
+    let backward: Vec<usize> = (0..n).rev().collect();
+    let mut used = Cholesky::new();
+    used.set_ordering(Some(forward));
+    let mut x = vec![0.0; n];
+    used.solve(&a, &b, &mut x).unwrap();
+    let scaled = a.map(|v| 3.0 * v);
+    used.set_ordering(Some(backward.clone()));
+    let mut x_used = vec![0.0; n];
+    let st = used.solve(&scaled, &b, &mut x_used).unwrap();
+    assert!(!st.reused_symbolic, "an analysis of another order was reused");
+    let mut fresh = Cholesky::new();
+    fresh.set_ordering(Some(backward));
+    let mut x_fresh = vec![0.0; n];
+    fresh.solve(&scaled, &b, &mut x_fresh).unwrap();
+    assert!(
+        x_used.iter().zip(&x_fresh).all(|(p, q)| p.to_bits() == q.to_bits()),
+        "the same matrix and order gave different bits"
+    );
+    // The same order again keeps the analysis.
+    assert!(used.solve(&a, &b, &mut x).unwrap().reused_symbolic);
+}
+
 fn solvers() -> Vec<Box<dyn LinearSolver>> {
     vec![
         Box::new(Cholesky::new()),

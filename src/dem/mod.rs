@@ -31,6 +31,7 @@
 //! the dashpot at vⁿ missed the restitution of `cases/dem_drop.toml` by 1.6 % at t_c/50.
 
 pub mod contact;
+mod memory;
 mod pairs;
 mod state;
 use state::particle_state;

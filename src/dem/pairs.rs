@@ -14,9 +14,9 @@ type GrainLoad = (V3, V3, usize, f64);
 /// A contact candidate: grain i, partner j and the tangential spring as seen from i.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct PairSlot {
-    i: u32,
-    j: u32,
-    spring: V3,
+    pub(super) i: u32,
+    pub(super) j: u32,
+    pub(super) spring: V3,
 }
 
 /// One pair's contact: force on i (−it on j), torques on i and j, overlap (0: not touching).

@@ -52,6 +52,7 @@ use super::{
 use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
+use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::SceneError;
 use rayon::prelude::*;
@@ -135,6 +136,19 @@ impl Homogenise {
 }
 
 impl<const D: usize> PressureScheme<D> for Homogenise {
+    fn write_state(&self, w: &mut StateWriter) {
+        w.flags("homogenise.initialised", &[self.initialised]);
+    }
+
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.initialised = r
+            .flags("homogenise.initialised")?
+            .first()
+            .copied()
+            .unwrap_or(false);
+        Ok(())
+    }
+
     fn label(&self) -> String {
         format!("homogenise:{}", self.tolerance_mean)
     }

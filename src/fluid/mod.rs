@@ -156,7 +156,7 @@ pub struct Fluid<const D: usize> {
     /// Shared state and operators.
     pub core: FluidCore<D>,
     /// The pressure scheme ([`scheme::build`]).
-    scheme: Box<dyn PressureScheme<D>>,
+    pub(crate) scheme: Box<dyn PressureScheme<D>>,
 }
 
 impl<const D: usize> Fluid<D> {

@@ -12,6 +12,7 @@ use super::{FluidCore, FluidError, FluidReport};
 use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
+use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::Particles;
 use crate::setup::SceneError;
 
@@ -35,6 +36,15 @@ pub trait PressureScheme<const D: usize>: Send {
     /// summation density is well above ρ0 is then compressed, not at a free surface.
     fn summation_density(&self) -> bool {
         true
+    }
+
+    /// Writes the scheme's state between steps that the particles do not hold into a checkpoint
+    /// (none by default).
+    fn write_state(&self, _w: &mut StateWriter) {}
+
+    /// Reads what [`PressureScheme::write_state`] wrote.
+    fn read_state(&mut self, _r: &mut StateReader) -> Result<(), StateError> {
+        Ok(())
     }
 
     /// The pressure system the scheme would solve in a step of length `dt` from this state

@@ -22,6 +22,7 @@ use super::spec::FluidSpec;
 use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
+use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::SceneError;
 use rayon::prelude::*;
@@ -108,6 +109,19 @@ impl Wcsph {
 }
 
 impl<const D: usize> PressureScheme<D> for Wcsph {
+    fn write_state(&self, w: &mut StateWriter) {
+        w.flags("wcsph.initialised", &[self.initialised]);
+    }
+
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.initialised = r
+            .flags("wcsph.initialised")?
+            .first()
+            .copied()
+            .unwrap_or(false);
+        Ok(())
+    }
+
     fn label(&self) -> String {
         format!("wcsph:c0={:.4}", self.sound_speed)
     }

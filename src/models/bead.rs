@@ -12,6 +12,7 @@
 //! boundary of the melt, which it pushes up; in the thermal step it is an ordinary particle of its
 //! material, carrying its temperature with it.
 
+use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::{Body, SceneError, body_of_kind, positive};
 use serde::{Deserialize, Serialize};
@@ -156,6 +157,17 @@ impl<const D: usize> Bead<D> {
             };
             parts.v[i] = Vector::<D>::from_fn(|c, _| if c == D - 1 { rise / dt } else { 0.0 });
         }
+    }
+
+    /// Writes how far each member has risen into a checkpoint.
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.f64s("bead.risen", self.risen.iter().copied());
+    }
+
+    /// Reads what [`Bead::write_state`] wrote.
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.risen = StateReader::sized("bead.risen", r.f64s("bead.risen")?, self.members.len())?;
+        Ok(())
     }
 
     /// Bead particles whose rise has begun, and those that have risen the full height.

@@ -115,4 +115,26 @@ impl Frame {
     pub fn field(&self, name: &str) -> Option<&FieldData> {
         self.fields.iter().find(|f| f.0 == name).map(|f| &f.1)
     }
+
+    /// True when `other` holds the same time, step and fields bit for bit (a NaN, the
+    /// temperature of a particle without one, equals itself; `==` would say it does not).
+    pub fn same_bits(&self, other: &Frame) -> bool {
+        self.t.to_bits() == other.t.to_bits()
+            && self.step == other.step
+            && self.fields.len() == other.fields.len()
+            && self
+                .fields
+                .iter()
+                .zip(&other.fields)
+                .all(|((na, fa), (nb, fb))| {
+                    na == nb
+                        && match (fa, fb) {
+                            (FieldData::F64(x), FieldData::F64(y)) => {
+                                x.len() == y.len()
+                                    && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+                            }
+                            _ => fa == fb,
+                        }
+                })
+    }
 }

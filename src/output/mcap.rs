@@ -56,6 +56,8 @@ pub enum OutputError {
 pub const PARTICLES_TOPIC: &str = "/particles";
 /// Topic of the per-step diagnostics.
 pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
+/// Topic of the checkpoints: the full state of a run, to restart it from (`isph run --restart`).
+pub const CHECKPOINT_TOPIC: &str = "/checkpoint";
 
 /// foxglove.PointCloud as JSON Schema (trimmed from Foxglove's published schema: no lineage fields,
 /// only internal references, as Foxglove requires).
@@ -119,7 +121,9 @@ pub struct McapWriter {
     writer: Option<mcap::Writer<BufWriter<File>>>,
     particles: u16,
     diagnostics: u16,
-    steps: u32,
+    checkpoint: u16,
+    /// Diagnostics records written (their sequence numbers).
+    pub(super) steps: u32,
 }
 
 impl McapWriter {
@@ -165,6 +169,10 @@ impl McapWriter {
         let diagnostics = w
             .add_channel(ds, DIAGNOSTICS_TOPIC, "json", &BTreeMap::new())
             .map_err(mc)?;
+        let cs = w.add_schema("isph.Checkpoint", "", b"").map_err(mc)?;
+        let checkpoint = w
+            .add_channel(cs, CHECKPOINT_TOPIC, "isph-state", &BTreeMap::new())
+            .map_err(mc)?;
         w.write_metadata(&Metadata {
             name: "isph".into(),
             metadata: start,
@@ -175,6 +183,7 @@ impl McapWriter {
             writer: Some(w),
             particles,
             diagnostics,
+            checkpoint,
             steps: 0,
         })
     }
@@ -268,9 +277,27 @@ impl McapWriter {
         Ok(())
     }
 
-    /// Copies one message of a run file as it is (topic `/particles` or `/diagnostics`, its log
-    /// time and sequence): [`repair`]'s path.
-    fn write_raw(
+    /// Writes a checkpoint (the encoded state of step `step` at time `t`,
+    /// [`crate::output::StateWriter`]) and closes the chunk, so that the checkpoint and
+    /// everything before it are on disk even if the process is killed next.
+    pub fn write_checkpoint(&mut self, t: f64, step: u64, data: &[u8]) -> Result<(), OutputError> {
+        let t_ns = nanoseconds(t);
+        let header = MessageHeader {
+            channel_id: self.checkpoint,
+            sequence: step.min(u32::MAX as u64) as u32,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        let w = self.writer()?;
+        let r = w
+            .write_to_known_channel(&header, data)
+            .and_then(|_| w.flush());
+        r.map_err(|e| self.mcap_err(e))
+    }
+
+    /// Copies one message of a run file as it is (its topic, log time and sequence): the path
+    /// of [`super::restart::repair`] and of a restart.
+    pub(super) fn write_raw(
         &mut self,
         topic: &str,
         log_time: u64,
@@ -281,6 +308,8 @@ impl McapWriter {
             self.particles
         } else if topic == DIAGNOSTICS_TOPIC {
             self.diagnostics
+        } else if topic == CHECKPOINT_TOPIC {
+            self.checkpoint
         } else {
             return Err(OutputError::Format {
                 path: self.path.clone(),
@@ -311,43 +340,12 @@ impl McapWriter {
     }
 }
 
-/// Writes `out`, a finished copy of the truncated run file `file` (its writer was killed): the
-/// start metadata, every message up to the first incomplete record, the summary, and an `isph.end`
-/// of status `truncated` that says how far the run got. Refuses a file that is not truncated.
-pub fn repair(file: &Path, out: &Path) -> Result<RunSummary, OutputError> {
-    let run = RunFile::open(file)?;
-    if !run.truncated {
-        return Err(run.format("the file is finished (it ends with its footer): nothing to repair"));
-    }
-    let metadata = run.metadata()?;
-    let start = metadata.get("isph").cloned().unwrap_or_default();
-    let mut w = McapWriter::create(out, start)?;
-    let mut last = 0u64;
-    run.for_each_message(|topic, _, t, seq, data| {
-        last = last.max(t);
-        w.write_raw(topic, t, seq, data)
-    })?;
-    let end = BTreeMap::from([
-        ("status".to_string(), "truncated".to_string()),
-        (
-            "message".to_string(),
-            format!(
-                "repaired from {}: its writer was killed; the run reached at least t = {:.6e} s",
-                file.display(),
-                last as f64 * 1e-9
-            ),
-        ),
-    ]);
-    w.finish(end)?;
-    RunFile::open(out)?.summary()
-}
-
 /// A run file read back.
 pub struct RunFile {
     path: PathBuf,
     bytes: Vec<u8>,
     /// The file does not end with the MCAP magic: its writer was killed before finishing it.
-    truncated: bool,
+    pub(super) truncated: bool,
 }
 
 /// Facts about a run file, as printed by `isph info`.
@@ -398,15 +396,16 @@ impl RunFile {
         }
     }
 
-    fn format(&self, message: impl Into<String>) -> OutputError {
+    pub(super) fn format(&self, message: impl Into<String>) -> OutputError {
         OutputError::Format {
             path: self.path.clone(),
             message: message.into(),
         }
     }
 
-    /// Calls `f` with the topic, log time and payload of every message, in file order.
-    fn for_each_message(
+    /// Calls `f` with the topic, schema, log time, sequence and payload of every message, in
+    /// file order.
+    pub(super) fn for_each_message(
         &self,
         mut f: impl FnMut(&str, &str, u64, u32, &[u8]) -> Result<(), OutputError>,
     ) -> Result<(), OutputError> {

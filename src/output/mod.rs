@@ -1,9 +1,12 @@
-//! Output: MCAP run files (primary), VTK export for ParaView, CSV tables.
+//! Output: MCAP run files (primary) with their checkpoints, VTK export for ParaView, CSV tables.
 
 pub mod frame;
 pub mod mcap;
 pub mod plot;
+pub mod restart;
+pub mod state;
 pub mod vtk;
 
 pub use frame::{FieldData, Frame};
 pub use mcap::{McapWriter, OutputError, RunFile, RunSummary};
+pub use state::{StateError, StateReader, StateWriter};

@@ -122,6 +122,19 @@ pub struct TimeSpec {
     /// 2018: 120). Needs `[thermal]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_after_melted: Option<usize>,
+    /// Wall time between checkpoints in the run file [s] (default
+    /// [`TimeSpec::DEFAULT_CHECKPOINT_INTERVAL`]); a run also writes one when it ends. A
+    /// killed run loses at most this much work (`isph run --restart`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_interval: Option<f64>,
+}
+
+impl TimeSpec {
+    /// Wall time between checkpoints when the scene gives none [s]: a checkpoint holds every
+    /// particle column (about 200 bytes per particle in 3-D, 20 MB at 10^5 particles before
+    /// compression), so ten minutes keep it below a few per cent of a run file that writes a
+    /// frame every few seconds of wall time, and a kill costs at most ten minutes.
+    pub const DEFAULT_CHECKPOINT_INTERVAL: f64 = 600.0;
 }
 
 /// What a scene is measured against (`isph compare`, `isph converge`).

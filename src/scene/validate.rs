@@ -99,6 +99,9 @@ impl Scene {
                 "counts molten particles: the scene needs a [thermal] table",
             ));
         }
+        if let Some(c) = t.checkpoint_interval {
+            positive("time.checkpoint_interval", c)?;
+        }
         if t.max_steps == Some(0) {
             return Err(SceneError::invalid("time.max_steps", 0, "must be ≥ 1"));
         }

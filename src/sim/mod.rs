@@ -2,6 +2,7 @@
 //! applies the stop rules and hands frames and diagnostics to observers (which write files and
 //! show progress; the physics writes nothing itself).
 
+mod checkpoint;
 mod motion;
 mod outcome;
 mod record;
@@ -37,6 +38,9 @@ pub enum SimError {
     /// Output failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// A checkpoint does not fit the scene or does not read back, or a restart was refused.
+    #[error("cannot restart: {0}")]
+    Checkpoint(String),
     /// A particle quantity became NaN or infinite.
     #[error(
         "non-finite {field} at particle {particle} (position {position:?}) at t = {t:.6e} s, step {step}"
@@ -455,20 +459,50 @@ impl<const D: usize> Simulation<D> {
 
     /// Runs to `t_end` (or `max_steps`), or until `stop` is set. The observer receives the initial
     /// frame, a frame per output interval and the final state; a stop rule ends the run with
-    /// [`Status::Failed`] after the last good frame has been handed over.
+    /// [`Status::Failed`] after the last good frame has been handed over. An observer that keeps
+    /// checkpoints gets one every `time.checkpoint_interval` of wall time and one when the run
+    /// completes or is interrupted (before its closing frame).
     pub fn run(
         &mut self,
         observer: &mut dyn Observer,
         stop: &AtomicBool,
     ) -> Result<RunOutcome, SimError> {
+        self.run_from(observer, stop, None)
+    }
+
+    /// Continues a run restored from a checkpoint ([`Simulation::restore`]) whose next frame is
+    /// due at `next_output`: as [`Simulation::run`], without the initial frame.
+    pub fn resume(
+        &mut self,
+        observer: &mut dyn Observer,
+        stop: &AtomicBool,
+        next_output: f64,
+    ) -> Result<RunOutcome, SimError> {
+        self.run_from(observer, stop, Some(next_output))
+    }
+
+    fn run_from(
+        &mut self,
+        observer: &mut dyn Observer,
+        stop: &AtomicBool,
+        resumed_at: Option<f64>,
+    ) -> Result<RunOutcome, SimError> {
         let start = Instant::now();
         let t_end = self.scene.time.t_end;
         let interval = self.scene.time.output_interval;
         let max_steps = self.scene.time.max_steps.unwrap_or(u64::MAX);
+        let checkpoint_every = (self.scene.time.checkpoint_interval)
+            .unwrap_or(crate::scene::TimeSpec::DEFAULT_CHECKPOINT_INTERVAL);
+        let mut last_checkpoint = Instant::now();
         let mut frames = 0u64;
-        observer.frame(&self.frame())?;
-        frames += 1;
-        let mut next_output = interval;
+        let mut next_output = match resumed_at {
+            Some(next) => next,
+            None => {
+                observer.frame(&self.frame())?;
+                frames += 1;
+                interval
+            }
+        };
         let mut last_frame_step = self.step;
         // The last state that passed the checks. The modules keep their per-particle state in the
         // particles, so this one copy restores all of it (positions of step n − 1 never meet
@@ -510,7 +544,17 @@ impl<const D: usize> Simulation<D> {
             }
             last_good.clone_from(&self.particles);
             (last_t, last_step) = (self.t, self.step);
+            if observer.keeps_checkpoints()
+                && last_checkpoint.elapsed().as_secs_f64() >= checkpoint_every
+            {
+                observer.checkpoint(self.t, self.step, &self.checkpoint(next_output))?;
+                last_checkpoint = Instant::now();
+            }
         };
+        if matches!(status, Status::Completed | Status::Interrupted) && observer.keeps_checkpoints()
+        {
+            observer.checkpoint(self.t, self.step, &self.checkpoint(next_output))?;
+        }
         if matches!(status, Status::Completed | Status::Interrupted) && last_frame_step != self.step
         {
             observer.frame(&self.frame())?;

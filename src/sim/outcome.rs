@@ -50,6 +50,14 @@ pub trait Observer {
     fn step(&mut self, t: f64, record: &StepRecord) -> Result<(), OutputError>;
     /// Progress after each step.
     fn progress(&mut self, _t: f64, _dt: f64, _t_end: f64, _step: u64) {}
+    /// True when the observer stores checkpoints ([`Observer::checkpoint`]), so the run makes them.
+    fn keeps_checkpoints(&self) -> bool {
+        false
+    }
+    /// Receives the encoded state after step `step` at time `t` ([`super::Simulation::checkpoint`]).
+    fn checkpoint(&mut self, _t: f64, _step: u64, _state: &[u8]) -> Result<(), OutputError> {
+        Ok(())
+    }
 }
 
 /// An observer that keeps nothing (for tests and benchmarks).
