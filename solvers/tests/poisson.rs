@@ -155,13 +155,19 @@ fn a_solve_depends_on_its_matrix_and_order_alone() {
     used.set_ordering(Some(backward.clone()));
     let mut x_used = vec![0.0; n];
     let st = used.solve(&scaled, &b, &mut x_used).unwrap();
-    assert!(!st.reused_symbolic, "an analysis of another order was reused");
+    assert!(
+        !st.reused_symbolic,
+        "an analysis of another order was reused"
+    );
     let mut fresh = Cholesky::new();
     fresh.set_ordering(Some(backward));
     let mut x_fresh = vec![0.0; n];
     fresh.solve(&scaled, &b, &mut x_fresh).unwrap();
     assert!(
-        x_used.iter().zip(&x_fresh).all(|(p, q)| p.to_bits() == q.to_bits()),
+        x_used
+            .iter()
+            .zip(&x_fresh)
+            .all(|(p, q)| p.to_bits() == q.to_bits()),
         "the same matrix and order gave different bits"
     );
     // The same order again keeps the analysis.
