@@ -124,7 +124,15 @@ pub struct McapWriter {
     checkpoint: u16,
     /// Diagnostics records written (their sequence numbers).
     pub(super) steps: u32,
+    /// When the last chunk was closed.
+    flushed: std::time::Instant,
 }
+
+/// Wall time after which a frame closes its chunk [s]: a run killed outright loses at most this
+/// much output (besides what the last checkpoint does not cover). A closed chunk is compressed
+/// on its own: `cases/tank_2d.toml` to 2 s with a frame every 5 ms (25 s of wall time) wrote
+/// 29 157 672 bytes with it against 29 156 046 without (+0.006 %).
+pub const FLUSH_INTERVAL_S: f64 = 10.0;
 
 impl McapWriter {
     /// Creates the file and writes the start metadata.
@@ -185,6 +193,7 @@ impl McapWriter {
             diagnostics,
             checkpoint,
             steps: 0,
+            flushed: std::time::Instant::now(),
         })
     }
 
@@ -249,8 +258,15 @@ impl McapWriter {
             log_time: t_ns,
             publish_time: t_ns,
         };
-        let r = self.writer()?.write_to_known_channel(&header, &json);
+        let flush = self.flushed.elapsed().as_secs_f64() >= FLUSH_INTERVAL_S;
+        let w = self.writer()?;
+        let r = w
+            .write_to_known_channel(&header, &json)
+            .and_then(|_| if flush { w.flush() } else { Ok(()) });
         r.map_err(|e| self.mcap_err(e))?;
+        if flush {
+            self.flushed = std::time::Instant::now();
+        }
         Ok(())
     }
 
