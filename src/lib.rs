@@ -52,6 +52,7 @@ pub mod run;
 pub mod scene;
 pub mod setup;
 pub mod sim;
+pub mod state;
 pub mod study;
 pub mod thermal;
 pub mod timestep;

@@ -4,7 +4,7 @@
 //! run (melting, solidification), so all particles live in one set and each module iterates over the
 //! kinds it owns.
 
-use crate::output::{StateError, StateReader, StateWriter};
+use crate::state::{StateError, StateReader, StateWriter};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 

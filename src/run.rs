@@ -119,10 +119,8 @@ pub fn restart_to_file(
     } else {
         out.to_path_buf()
     };
-    let result = match scene.dim {
-        2 => restart_dim::<2>(scene, &run, &target, progress, stop),
-        _ => restart_dim::<3>(scene, &run, &target, progress, stop),
-    };
+    let result =
+        crate::with_dimension!(scene.dim, restart_dim(scene, &run, &target, progress, stop));
     if same && result.is_ok() {
         std::fs::rename(&target, out).map_err(|source| OutputError::Io {
             path: out.to_path_buf(),
@@ -217,13 +215,7 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
         .map(|(b, n)| (b.name.clone(), b.kind, n))
         .collect();
     let n = parts.len() as f64;
-    // Neighbours within 2h on the initial lattice: volume of the support ball over dx^D.
-    let support = 2.0 * scene.h_over_dx;
-    let per = if D == 2 {
-        std::f64::consts::PI * support * support
-    } else {
-        4.0 / 3.0 * std::f64::consts::PI * support.powi(3)
-    };
+    let per = scene.neighbours_per_particle();
     let neighbour_bytes = n * per * 4.0;
     let state_bytes = n * Particles::<D>::bytes_per_particle() as f64 * 2.0; // state + last good copy
     let speed = timestep::reference_speed(scene, &parts);

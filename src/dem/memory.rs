@@ -4,7 +4,7 @@
 
 use super::Dem;
 use super::pairs::PairSlot;
-use crate::output::{StateError, StateReader, StateWriter};
+use crate::state::{StateError, StateReader, StateWriter};
 
 impl<const D: usize> Dem<D> {
     /// Writes the DEM's memory into a checkpoint.

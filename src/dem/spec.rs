@@ -219,22 +219,54 @@ impl DemSpec {
     }
 }
 
+/// Per DEM material: its grain mass, k_n, ζ, the grain–grain contact duration, its stability
+/// limit and the DEM step that follows (`dem.dt`, or t_c / steps_per_contact).
+pub struct MaterialStep<'a> {
+    pub material: &'a str,
+    pub diameter: f64,
+    pub mass: f64,
+    pub stiffness: f64,
+    pub damping_ratio: f64,
+    pub contact_time: f64,
+    pub stable: f64,
+    pub step: f64,
+}
+
+impl DemSpec {
+    /// The contact figures and DEM step of each material ([`MaterialStep`]).
+    pub fn material_steps<'a>(&'a self, setup: &Setup) -> Vec<MaterialStep<'a>> {
+        self.materials
+            .iter()
+            .filter_map(|m| {
+                let rho = setup.materials[setup.material_index(&m.material)?].density;
+                let mass = grain_mass(setup.dim, m.diameter, rho);
+                let (k, zeta) = m.law(mass);
+                let tc = contact::contact_time(k, 0.5 * mass, zeta);
+                Some(MaterialStep {
+                    material: &m.material,
+                    diameter: m.diameter,
+                    mass,
+                    stiffness: k,
+                    damping_ratio: zeta,
+                    contact_time: tc,
+                    stable: contact::stable_step(k, 0.5 * mass, zeta),
+                    step: self.dt.unwrap_or(tc / self.steps_per_contact),
+                })
+            })
+            .collect()
+    }
+}
+
 /// Lines for `isph check`: per DEM material the grain mass, k_n, ζ, the grain–grain contact
 /// duration, its stability limit and the DEM step that follows.
 pub fn check_lines(spec: &DemSpec, setup: &Setup) -> Vec<String> {
-    spec.materials
+    spec.material_steps(setup)
         .iter()
-        .filter_map(|m| {
-            let rho = setup.materials[setup.material_index(&m.material)?].density;
-            let mass = grain_mass(setup.dim, m.diameter, rho);
-            let (k, zeta) = m.law(mass);
-            let tc = contact::contact_time(k, 0.5 * mass, zeta);
-            let stable = contact::stable_step(k, 0.5 * mass, zeta);
-            let dt = spec.dt.unwrap_or(tc / spec.steps_per_contact);
-            Some(format!(
-                "dem `{}`: d = {:e} m, m = {mass:.4e} kg, k_n = {k:.4e} N/m, ζ = {zeta:.4}, t_c = {tc:.4e} s, stable dt < {stable:.4e} s, DEM step {dt:.4e} s",
-                m.material, m.diameter
-            ))
+        .map(|m| {
+            format!(
+                "dem `{}`: d = {:e} m, m = {:.4e} kg, k_n = {:.4e} N/m, ζ = {:.4}, t_c = {:.4e} s, stable dt < {:.4e} s, DEM step {:.4e} s",
+                m.material, m.diameter, m.mass, m.stiffness, m.damping_ratio, m.contact_time, m.stable, m.step
+            )
         })
         .collect()
 }

@@ -52,9 +52,9 @@ use super::{
 use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
-use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::SceneError;
+use crate::state::{StateError, StateReader, StateWriter};
 use rayon::prelude::*;
 use serde::Serialize;
 

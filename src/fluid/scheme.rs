@@ -12,9 +12,9 @@ use super::{FluidCore, FluidError, FluidReport};
 use crate::kernel::Kernel;
 use crate::models::Loads;
 use crate::operators::Pairs;
-use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::Particles;
 use crate::setup::SceneError;
+use crate::state::{StateError, StateReader, StateWriter};
 
 /// A pressure scheme: one step of the fluid on the shared state and operators of [`FluidCore`].
 pub trait PressureScheme<const D: usize>: Send {

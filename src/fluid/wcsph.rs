@@ -22,9 +22,9 @@ use super::spec::FluidSpec;
 use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
-use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::SceneError;
+use crate::state::{StateError, StateReader, StateWriter};
 use rayon::prelude::*;
 
 /// Polytropic exponent of the Tait equation (Monaghan 1994).

@@ -12,9 +12,9 @@
 //! boundary of the melt, which it pushes up; in the thermal step it is an ordinary particle of its
 //! material, carrying its temperature with it.
 
-use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::{Body, SceneError, body_of_kind, positive};
+use crate::state::{StateError, StateReader, StateWriter};
 use serde::{Deserialize, Serialize};
 
 /// The `[bead]` table of a scene.

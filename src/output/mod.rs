@@ -4,9 +4,7 @@ pub mod frame;
 pub mod mcap;
 pub mod plot;
 pub mod restart;
-pub mod state;
 pub mod vtk;
 
 pub use frame::{FieldData, Frame};
 pub use mcap::{McapWriter, OutputError, RunFile, RunSummary};
-pub use state::{StateError, StateReader, StateWriter};

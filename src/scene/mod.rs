@@ -10,8 +10,9 @@ pub use crate::setup::{Body, Face, Flow, Material, SceneError, Setup, Shape, pos
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+mod budget;
 mod validate;
-pub use validate::MAX_PARTICLES;
+pub use budget::MAX_PARTICLES;
 
 fn default_h_over_dx() -> f64 {
     1.3
@@ -60,6 +61,9 @@ pub struct Scene {
     /// Reference solution the accuracy of a run is measured against.
     #[serde(default)]
     pub reference: Option<ReferenceSpec>,
+    /// Run a scene that needs more memory than this machine has (it is refused otherwise).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub allow_large_memory: bool,
     /// Uniform body forces on named bodies ([`crate::models::BodyForce`]).
     #[serde(default)]
     pub body_forces: Vec<crate::models::BodyForceSpec>,
@@ -212,10 +216,32 @@ impl Scene {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        toml::from_str(&rewritten).map_err(|e| SceneError::Parse {
-            origin: format!("{origin} (after --set overrides; lines refer to the rewritten scene)"),
-            message: e.to_string(),
+        toml::from_str(&rewritten).map_err(|e| {
+            Self::blame_override(text, overrides).unwrap_or_else(|| SceneError::Parse {
+                origin: format!(
+                    "{origin} (after --set overrides; lines refer to the rewritten scene)"
+                ),
+                message: e.to_string(),
+            })
         })
+    }
+
+    /// When a scene that parses alone does not parse with `overrides`, the first override with
+    /// which it stops parsing, and why (the key the user typed, not a line of a rewritten file).
+    fn blame_override(text: &str, overrides: &[String]) -> Option<SceneError> {
+        toml::from_str::<Scene>(text).ok()?;
+        let mut table: toml::Table = toml::from_str(text).ok()?;
+        for arg in overrides {
+            apply_override(&mut table, arg).ok()?;
+            let rewritten = toml::to_string(&table).ok()?;
+            if let Err(e) = toml::from_str::<Scene>(&rewritten) {
+                return Some(SceneError::Override {
+                    arg: arg.clone(),
+                    reason: e.message().to_string(),
+                });
+            }
+        }
+        None
     }
 
     /// The scene as TOML (resolved: defaults filled, overrides applied).

@@ -348,6 +348,25 @@ impl Scene {
         }
         if let Some(d) = &self.dem {
             d.validate(&self.setup())?;
+            // The DEM step follows from the contact law: a stiffness that gives no step, or more
+            // steps to t_end than a fixed time.dt may take, is a typo, not a run.
+            for (i, m) in d.material_steps(&self.setup()).iter().enumerate() {
+                let steps = self.time.t_end / m.step;
+                if !(m.step > 0.0 && m.step.is_finite())
+                    || (steps > MAX_FIXED_STEPS && self.time.max_steps.is_none())
+                {
+                    return Err(SceneError::invalid(
+                        format!("dem.materials[{i}].stiffness"),
+                        m.stiffness,
+                        format!(
+                            "gives a DEM step of {:.3e} s (contact time {:.3e} s), {steps:.3e} steps \
+                             to t_end, more than {MAX_FIXED_STEPS:.0e}; lower the stiffness (or \
+                             give dem.dt), or set time.max_steps to run that many steps anyway",
+                            m.step, m.contact_time
+                        ),
+                    ));
+                }
+            }
             if self.fluid.is_some() && self.dim != 3 {
                 return Err(SceneError::invalid(
                     "dem",
@@ -502,58 +521,6 @@ impl Scene {
                     ));
                 }
             }
-        }
-        Ok(())
-    }
-}
-
-/// Largest number of particles a scene may create (about 40 GB of state and neighbour lists).
-pub const MAX_PARTICLES: f64 = 2e8;
-
-impl Scene {
-    /// Refuses scenes whose lattices would hold more than [`MAX_PARTICLES`] particles, before any
-    /// allocation.
-    fn check_particle_budget(&self) -> Result<(), SceneError> {
-        let mut total = 0.0;
-        for b in &self.bodies {
-            let cells = |min: &[f64], max: &[f64], pad: f64| -> f64 {
-                (0..self.dim)
-                    .map(|k| (max[k] - min[k]) / self.dx + 2.0 * pad + 1.0)
-                    .product()
-            };
-            total += match &b.shape {
-                Shape::Box { min, max } => cells(min, max, 0.0),
-                Shape::Container {
-                    min, max, layers, ..
-                } => cells(min, max, *layers as f64),
-                Shape::Ball { centre, radius } => {
-                    let lo: Vec<f64> = centre.iter().map(|c| c - radius).collect();
-                    let hi: Vec<f64> = centre.iter().map(|c| c + radius).collect();
-                    cells(&lo, &hi, 1.0)
-                }
-                Shape::Cylinder { .. } => {
-                    let (lo, hi) = b.shape.cylinder_bounds(self.dim).unwrap_or_default();
-                    cells(&lo, &hi, 1.0)
-                }
-                Shape::HalfEllipsoid {
-                    centre, semi_axes, ..
-                } => {
-                    let lo: Vec<f64> = centre.iter().zip(semi_axes).map(|(c, l)| c - l).collect();
-                    let hi: Vec<f64> = centre.iter().zip(semi_axes).map(|(c, l)| c + l).collect();
-                    cells(&lo, &hi, 1.0)
-                }
-                // A frame holds what the earlier run held, which passed this check.
-                Shape::Frame { .. } | Shape::Empty {} => 0.0,
-            };
-        }
-        if total.is_nan() || total > MAX_PARTICLES {
-            return Err(SceneError::invalid(
-                "dx",
-                self.dx,
-                format!(
-                    "the bodies would create about {total:.3e} particles; at most {MAX_PARTICLES:e} are allowed"
-                ),
-            ));
         }
         Ok(())
     }

@@ -9,8 +9,8 @@
 //! scene, which the run file holds.
 
 use super::{SimError, Simulation};
-use crate::output::{StateError, StateReader, StateWriter};
 use crate::particles::Particles;
+use crate::state::{StateError, StateReader, StateWriter};
 
 /// Version of the checkpoint layout: a checkpoint of another layout is refused.
 const FORMAT: u64 = 1;

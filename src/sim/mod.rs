@@ -58,8 +58,13 @@ pub enum SimError {
         step: u64,
     },
     /// The fluid step failed (pressure solve, velocity bound).
-    #[error(transparent)]
-    Fluid(#[from] crate::fluid::FluidError),
+    #[error("at t = {t:.6e} s: {source}")]
+    Fluid {
+        /// Simulated time at the start of the step.
+        t: f64,
+        /// What failed.
+        source: crate::fluid::FluidError,
+    },
     /// The thermal step failed.
     #[error("at t = {t:.6e} s: {source}")]
     Thermal {
@@ -403,7 +408,8 @@ impl<const D: usize> Simulation<D> {
             record.dem = Some(report);
         }
         if let Some(fluid) = self.fluid.as_mut().filter(|_| moving) {
-            record.fluid = Some(fluid.step(&mut self.particles, &pairs, &self.loads, dt)?);
+            let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt);
+            record.fluid = Some(report.map_err(|source| SimError::Fluid { t: self.t, source })?);
         }
         if let Some(thermal) = &mut self.thermal {
             let input = sources::SourceInput {
