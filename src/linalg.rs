@@ -133,6 +133,14 @@ impl LinearSolver for AutoSolver {
     fn uses_ordering(&self, a: &CsMat<f64>) -> bool {
         Self::direct_for(a)
     }
+
+    fn analysis_key(&self) -> Option<isph_solvers::AnalysisKey> {
+        self.direct.analysis_key()
+    }
+
+    fn prime_analysis(&mut self, key: isph_solvers::AnalysisKey) {
+        self.direct.prime_analysis(key);
+    }
 }
 
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an

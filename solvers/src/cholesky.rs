@@ -1,6 +1,6 @@
 //! Sparse Cholesky LLᵀ through faer, with the symbolic analysis cached per sparsity pattern.
 
-use crate::{LinearSolver, SolveError, SolveStats, check_input, relative_residual};
+use crate::{AnalysisKey, LinearSolver, SolveError, SolveStats, check_input, relative_residual};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
@@ -28,6 +28,11 @@ pub struct Cholesky {
     cached: Option<(Vec<usize>, Vec<usize>, SymbolicCholesky<usize>)>,
     /// The caller's elimination order (forward, inverse), if any.
     ordering: Option<(Vec<usize>, Vec<usize>)>,
+    /// The order the cached analysis was made with (`None`: AMD).
+    analysed_with: Option<Vec<usize>>,
+    /// From a checkpoint ([`LinearSolver::prime_analysis`]): the pattern hash and order of the
+    /// analysis the interrupted run held, used once for the first system of that pattern.
+    primed: Option<AnalysisKey>,
     /// Factor values, kept to avoid reallocating when the pattern repeats.
     values: Vec<f64>,
     /// Matrix values `values` is the factor of (empty when none is valid): a system that repeats
@@ -59,30 +64,32 @@ impl LinearSolver for Cholesky {
         }
     }
 
-    /// Takes `order` for the next symbolic analyses; an order that is not a permutation is
-    /// refused (AMD is used instead), so a caller's mistake costs fill, never a wrong factor. A
-    /// cached analysis is reused only for the same pattern *and* the same order, so a solve
-    /// depends on its matrix and order alone, never on the systems before it (a run restarted
-    /// from a checkpoint then factorises exactly as the uninterrupted run did).
+    /// Takes `order` for the next symbolic analyses (a repeated pattern keeps its analysis); an
+    /// order that is not a permutation is refused (AMD is used instead), so a caller's mistake
+    /// costs fill, never a wrong factor.
     fn set_ordering(&mut self, order: Option<Vec<usize>>) {
         if self.ordering.as_ref().map(|(fwd, _)| fwd) == order.as_ref() {
             return;
         }
-        self.ordering = order.and_then(|fwd| {
-            let mut inv = vec![usize::MAX; fwd.len()];
-            for (k, &i) in fwd.iter().enumerate() {
-                if i >= fwd.len() || inv[i] != usize::MAX {
-                    return None;
-                }
-                inv[i] = k;
-            }
-            Some((fwd, inv))
-        });
-        self.cached = None;
+        self.ordering = order.and_then(|fwd| inverse_of(&fwd).map(|inv| (fwd, inv)));
+        // A cached analysis stays: made with another order, it is still an exact analysis of its
+        // pattern, and a still tank (same pattern, an order that may flip between rows of equal
+        // height) keeps reusing it.
     }
 
     fn uses_ordering(&self, _a: &CsMat<f64>) -> bool {
         true
+    }
+
+    fn analysis_key(&self) -> Option<AnalysisKey> {
+        self.cached.as_ref().map(|(cp, ri, _)| AnalysisKey {
+            pattern: pattern_hash(cp, ri),
+            order: self.analysed_with.clone(),
+        })
+    }
+
+    fn prime_analysis(&mut self, key: AnalysisKey) {
+        self.primed = Some(key);
     }
 
     fn solve(
@@ -104,16 +111,28 @@ impl LinearSolver for Cholesky {
         let view = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
         let t0 = Instant::now();
         let reuse = matches!(&self.cached, Some((cp, ri, _)) if cp.as_slice() == col_ptr && ri.as_slice() == row_idx);
+        // A restarted run analyses its first system as the interrupted run would have: with the
+        // order of the analysis it held, when the pattern is that analysis's.
+        let primed = self
+            .primed
+            .take()
+            .filter(|k| !reuse && k.pattern == pattern_hash(col_ptr, row_idx));
         if !reuse {
-            let order = match &self.ordering {
-                Some((fwd, inv)) if fwd.len() == n => {
-                    SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n))
-                }
-                _ => SymmetricOrdering::Amd,
+            let chosen: Option<(Vec<usize>, Vec<usize>)> = match primed {
+                Some(key) => key
+                    .order
+                    .filter(|fwd| fwd.len() == n)
+                    .and_then(|fwd| inverse_of(&fwd).map(|inv| (fwd, inv))),
+                None => self.ordering.clone().filter(|(fwd, _)| fwd.len() == n),
+            };
+            let order = match &chosen {
+                Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+                None => SymmetricOrdering::Amd,
             };
             let sym = factorize_symbolic_cholesky(view, Side::Lower, order, Default::default())
                 .map_err(|e| backend(&e))?;
             self.cached = Some((col_ptr.to_vec(), row_idx.to_vec(), sym));
+            self.analysed_with = chosen.map(|(fwd, _)| fwd);
         }
         stats.reused_symbolic = reuse;
         stats.setup_s = t0.elapsed().as_secs_f64();
@@ -174,4 +193,27 @@ impl LinearSolver for Cholesky {
         stats.residual = relative_residual(a, b, x);
         Ok(stats)
     }
+}
+
+/// FNV-1a (Fowler, Noll & Vo) over a pattern's row pointers and column indices.
+fn pattern_hash(col_ptr: &[usize], row_idx: &[usize]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for &v in col_ptr.iter().chain([usize::MAX].iter()).chain(row_idx) {
+        for b in (v as u64).to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The inverse of a permutation (`None` if `fwd` is not one).
+fn inverse_of(fwd: &[usize]) -> Option<Vec<usize>> {
+    let mut inv = vec![usize::MAX; fwd.len()];
+    for (k, &i) in fwd.iter().enumerate() {
+        if i >= fwd.len() || inv[i] != usize::MAX {
+            return None;
+        }
+        inv[i] = k;
+    }
+    Some(inv)
 }

@@ -94,6 +94,17 @@ pub enum SolveError {
     Backend(String),
 }
 
+/// What identifies a direct solver's cached symbolic analysis: a hash of the pattern it was made
+/// for and the elimination order it was made with (`None`: the solver's own). A checkpoint keeps
+/// it, so that a restarted run analyses its first system as the interrupted run would have.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AnalysisKey {
+    /// Hash of the pattern (row pointers and column indices).
+    pub pattern: u64,
+    /// The order (`order[k]` = the unknown eliminated k-th), or `None`.
+    pub order: Option<Vec<usize>>,
+}
+
 /// A solver of A x = b for symmetric positive-definite A.
 pub trait LinearSolver: Send + Sync {
     /// Solves A x = b. `x` holds the initial guess on entry where the solver uses one.
@@ -111,6 +122,13 @@ pub trait LinearSolver: Send + Sync {
     fn uses_ordering(&self, _a: &CsMat<f64>) -> bool {
         false
     }
+    /// The key of the cached symbolic analysis, if the solver keeps one whose reuse shapes its
+    /// results (a direct solver with a caller's order); `None` for the others.
+    fn analysis_key(&self) -> Option<AnalysisKey> {
+        None
+    }
+    /// Has the next system whose pattern matches `key` analysed with `key`'s order (once).
+    fn prime_analysis(&mut self, _key: AnalysisKey) {}
 }
 
 /// Checks shapes and finiteness shared by every solver; returns the statistics with the system's

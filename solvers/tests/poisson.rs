@@ -140,38 +140,51 @@ fn symbolic_analysis_is_reused_only_for_the_same_pattern() {
 }
 
 #[test]
-fn a_solve_depends_on_its_matrix_and_order_alone() {
-    // A run restarted from a checkpoint has a fresh solver: its first solve must give the bits the
-    // uninterrupted run's solver gave, whose cache held an analysis made with another order.
+fn a_primed_solver_analyses_as_the_one_whose_key_it_got() {
+    // A run restarted from a checkpoint has a fresh solver; primed with the analysis key of the
+    // interrupted run's solver, it must give that solver's bits for a system of the cached
+    // pattern, although the caller now hands in another order.
     let (a, b, _) = poisson(2, 20);
     let n = b.len();
     let forward: Vec<usize> = (0..n).collect();
     let backward: Vec<usize> = (0..n).rev().collect();
     let mut used = Cholesky::new();
-    used.set_ordering(Some(forward));
+    used.set_ordering(Some(forward.clone()));
     let mut x = vec![0.0; n];
     used.solve(&a, &b, &mut x).unwrap();
+    let key = used.analysis_key().expect("an analysis is cached");
+    assert_eq!(key.order.as_deref(), Some(forward.as_slice()));
+    // The next system repeats the pattern: the old analysis is reused whatever the new order.
     let scaled = a.map(|v| 3.0 * v);
     used.set_ordering(Some(backward.clone()));
     let mut x_used = vec![0.0; n];
-    let st = used.solve(&scaled, &b, &mut x_used).unwrap();
     assert!(
-        !st.reused_symbolic,
-        "an analysis of another order was reused"
+        used.solve(&scaled, &b, &mut x_used)
+            .unwrap()
+            .reused_symbolic
     );
-    let mut fresh = Cholesky::new();
-    fresh.set_ordering(Some(backward));
-    let mut x_fresh = vec![0.0; n];
-    fresh.solve(&scaled, &b, &mut x_fresh).unwrap();
+    let bits = |fresh: &mut Cholesky| {
+        fresh.set_ordering(Some(backward.clone()));
+        let mut x = vec![0.0; n];
+        fresh.solve(&scaled, &b, &mut x).unwrap();
+        x
+    };
+    let mut primed = Cholesky::new();
+    primed.prime_analysis(key);
+    let x_primed = bits(&mut primed);
+    let same = |p: &[f64]| {
+        p.iter()
+            .zip(&x_used)
+            .all(|(p, q)| p.to_bits() == q.to_bits())
+    };
+    assert!(same(&x_primed), "the primed solver's bits differ");
+    // Without the key the fresh solver analyses with the new order: other round-off.
+    let x_fresh = bits(&mut Cholesky::new());
     assert!(
-        x_used
-            .iter()
-            .zip(&x_fresh)
-            .all(|(p, q)| p.to_bits() == q.to_bits()),
-        "the same matrix and order gave different bits"
+        !same(&x_fresh),
+        "the orders gave the same bits: the test sees nothing"
     );
-    // The same order again keeps the analysis.
-    assert!(used.solve(&a, &b, &mut x).unwrap().reused_symbolic);
+    assert!(max_diff(&x_fresh, &x_used) < 1e-12);
 }
 
 fn solvers() -> Vec<Box<dyn LinearSolver>> {

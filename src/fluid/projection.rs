@@ -12,6 +12,7 @@ use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Particles, Vector};
 use crate::setup::SceneError;
+use crate::state::{StateError, StateReader, StateWriter};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -82,6 +83,45 @@ impl Projection {
 }
 
 impl<const D: usize> PressureScheme<D> for Projection {
+    /// The solver's cached analysis key: reused for a repeated pattern, that analysis shapes the
+    /// round-off of the next solves, so a restarted run makes the same one.
+    fn write_state(&self, w: &mut StateWriter) {
+        let key = self.solver.analysis_key();
+        w.flags("ppe.analysis", &[key.is_some()]);
+        w.u64(
+            "ppe.analysis_pattern",
+            key.as_ref().map_or(0, |k| k.pattern),
+        );
+        let order = key.and_then(|k| k.order);
+        w.flags("ppe.analysis_ordered", &[order.is_some()]);
+        w.u64s(
+            "ppe.analysis_order",
+            order.unwrap_or_default().into_iter().map(|i| i as u64),
+        );
+    }
+
+    fn read_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        let present = r.flags("ppe.analysis")?.first().copied().unwrap_or(false);
+        let pattern = r.u64("ppe.analysis_pattern")?;
+        let ordered = r
+            .flags("ppe.analysis_ordered")?
+            .first()
+            .copied()
+            .unwrap_or(false);
+        let order: Vec<usize> = r
+            .u64s("ppe.analysis_order")?
+            .into_iter()
+            .map(|i| i as usize)
+            .collect();
+        if present {
+            self.solver.prime_analysis(isph_solvers::AnalysisKey {
+                pattern,
+                order: ordered.then_some(order),
+            });
+        }
+        Ok(())
+    }
+
     fn label(&self) -> String {
         format!("ppe:{}", self.solver.name())
     }
