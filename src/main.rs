@@ -88,7 +88,7 @@ enum Cmd {
     /// Validation cases against reference data.
     Validate {
         /// Which case.
-        #[arg(value_parser = ["dam-break", "column-collapse", "still-water", "lobovsky"])]
+        #[arg(value_parser = ["dam-break", "column-collapse", "still-water", "lobovsky", "extremes"])]
         case: String,
         /// Scene file (default: cases/dam_break_2d.toml, cases/column_collapse_2d.toml,
         /// cases/dam_break_lobovsky_2d.toml; still water runs cases/tank_2d.toml and
@@ -247,6 +247,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     &log,
                 )?,
                 "lobovsky" => study::lobovsky::study(scene, &schemes, &set, &out, &stop, &log)?,
+                "extremes" => study::extremes::study(&out, &stop)?.1,
                 _ => study::validate::study(&case, scene, &dx, &set, &out, &stop, &log)?,
             };
             print!("{table}");

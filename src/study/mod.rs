@@ -6,6 +6,7 @@ pub mod accuracy;
 pub mod collapse;
 pub mod compare;
 pub mod converge;
+pub mod extremes;
 pub mod heat;
 pub mod lobovsky;
 pub mod reference;
