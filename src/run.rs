@@ -119,13 +119,31 @@ pub fn restart_to_file(
     } else {
         out.to_path_buf()
     };
+    // How far the old file goes: a restart that stops before that keeps the old file.
+    let old_end = run.summary()?.frame_span.map_or(0.0, |(_, t)| t);
     let result =
         crate::with_dimension!(scene.dim, restart_dim(scene, &run, &target, progress, stop));
-    if same && result.is_ok() {
-        std::fs::rename(&target, out).map_err(|source| OutputError::Io {
-            path: out.to_path_buf(),
-            source,
-        })?;
+    match &result {
+        Ok(o) if same && o.t >= old_end => {
+            std::fs::rename(&target, out).map_err(|source| OutputError::Io {
+                path: out.to_path_buf(),
+                source,
+            })?;
+        }
+        Ok(o) if same => {
+            return Err(SimError::Checkpoint(format!(
+                "the restarted run stopped at t = {:.6e} s ({}), before the end of {} \
+                 (t = {old_end:.6e} s), which is left as it was; the restarted run is in {}",
+                o.t,
+                o.status.label(),
+                file.display(),
+                target.display()
+            )));
+        }
+        Ok(_) => {}
+        Err(_) => {
+            let _ = std::fs::remove_file(&target);
+        }
     }
     result
 }
@@ -144,7 +162,7 @@ fn restart_dim<const D: usize>(
         writer: resumed.writer,
         progress,
     };
-    let result = sim.resume(&mut obs, stop, next_output);
+    let result = sim.resume(&mut obs, stop, next_output, resumed.last_frame_step);
     finish(sim, obs, result)
 }
 

@@ -81,10 +81,14 @@ impl LinearSolver for Cholesky {
         true
     }
 
+    /// A key still waiting for its system (a checkpoint written before the first solve after a
+    /// restart) is handed on as it is.
     fn analysis_key(&self) -> Option<AnalysisKey> {
-        self.cached.as_ref().map(|(cp, ri, _)| AnalysisKey {
-            pattern: pattern_hash(cp, ri),
-            order: self.analysed_with.clone(),
+        self.primed.clone().or_else(|| {
+            self.cached.as_ref().map(|(cp, ri, _)| AnalysisKey {
+                pattern: pattern_hash(cp, ri),
+                order: self.analysed_with.clone(),
+            })
         })
     }
 

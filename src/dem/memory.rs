@@ -1,6 +1,7 @@
 //! What the DEM carries from one step to the next beyond the particle columns, for checkpoints:
 //! the contact candidates with their tangential springs, the accelerations of the last force
-//! evaluation (the velocity-Verlet kick starts from them) and the last step's mean drag.
+//! evaluation (the velocity-Verlet kick starts from them), the last step's mean drag, and which
+//! particles are grains of the DEM.
 
 use super::Dem;
 use super::pairs::PairSlot;
@@ -18,6 +19,7 @@ impl<const D: usize> Dem<D> {
         w.vectors("dem.acceleration", &self.acc);
         w.vectors("dem.angular_acceleration", &self.alpha);
         w.flags("dem.primed", &[self.primed]);
+        w.flags("dem.is_grain", &self.is_grain);
         w.vectors("dem.mean_drag", &self.mean_drag);
     }
 
@@ -43,12 +45,44 @@ impl<const D: usize> Dem<D> {
                 spring: spring[k],
             })
         };
-        self.pair_slots = (0..i.len()).map(slot).collect::<Result<_, _>>()?;
+        let slots: Vec<PairSlot> = (0..i.len()).map(slot).collect::<Result<_, _>>()?;
+        // A checkpoint is input: every index must fit the run before it is used as one.
+        let n = self.acc.len();
+        let bad = |what: &str| {
+            Err(StateError(format!(
+                "{what} does not fit the run's {n} particles"
+            )))
+        };
+        let monotone = start.windows(2).all(|w| w[0] <= w[1]);
+        if !(start.is_empty() || (start.len() == n + 1 && monotone && start[n] == slots.len())) {
+            return bad("dem.pair_start");
+        }
+        if slots.iter().any(|s| s.i as usize >= n || s.j as usize >= n) {
+            return bad("a DEM pair");
+        }
+        let grain_ids = index(r.u64s("dem.grain_ids")?)?;
+        if grain_ids.iter().any(|&g| g >= n) {
+            return bad("dem.grain_ids");
+        }
+        let acc = r.vectors::<D>("dem.acceleration")?;
+        let alpha = r.vectors::<3>("dem.angular_acceleration")?;
+        let primed = r.flags("dem.primed")?.first().copied().unwrap_or(false);
+        let is_grain = r.flags("dem.is_grain")?;
+        if acc.len() != n
+            || alpha.len() != self.alpha.len()
+            || is_grain.len() != self.is_grain.len()
+        {
+            return bad("the DEM's per-particle columns");
+        }
+        self.pair_slots = slots;
         self.pair_start = start;
-        self.grain_ids = index(r.u64s("dem.grain_ids")?)?;
-        self.acc = r.vectors::<D>("dem.acceleration")?;
-        self.alpha = r.vectors::<3>("dem.angular_acceleration")?;
-        self.primed = r.flags("dem.primed")?.first().copied().unwrap_or(false);
+        self.grain_ids = grain_ids;
+        self.acc = acc;
+        self.alpha = alpha;
+        self.primed = primed;
+        // Whether a particle is a grain of the DEM was fixed when it was created (a droplet that
+        // solidified into a grain kind stays out of it), so it is state too.
+        self.is_grain = is_grain;
         self.mean_drag = r.vectors::<D>("dem.mean_drag")?;
         Ok(())
     }

@@ -222,6 +222,8 @@ impl DemSpec {
 /// Per DEM material: its grain mass, k_n, ζ, the grain–grain contact duration, its stability
 /// limit and the DEM step that follows (`dem.dt`, or t_c / steps_per_contact).
 pub struct MaterialStep<'a> {
+    /// Index in `dem.materials`.
+    pub index: usize,
     pub material: &'a str,
     pub diameter: f64,
     pub mass: f64,
@@ -237,12 +239,14 @@ impl DemSpec {
     pub fn material_steps<'a>(&'a self, setup: &Setup) -> Vec<MaterialStep<'a>> {
         self.materials
             .iter()
-            .filter_map(|m| {
+            .enumerate()
+            .filter_map(|(index, m)| {
                 let rho = setup.materials[setup.material_index(&m.material)?].density;
                 let mass = grain_mass(setup.dim, m.diameter, rho);
                 let (k, zeta) = m.law(mass);
                 let tc = contact::contact_time(k, 0.5 * mass, zeta);
                 Some(MaterialStep {
+                    index,
                     material: &m.material,
                     diameter: m.diameter,
                     mass,

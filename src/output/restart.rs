@@ -3,7 +3,8 @@
 //! checkpoint, copied as it was, and the state to continue from.
 
 use super::mcap::{
-    CHECKPOINT_TOPIC, DIAGNOSTICS_TOPIC, McapWriter, OutputError, RunFile, RunSummary,
+    CHECKPOINT_TOPIC, DIAGNOSTICS_TOPIC, McapWriter, OutputError, PARTICLES_TOPIC, RunFile,
+    RunSummary,
 };
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -49,6 +50,8 @@ pub struct Resumed {
     /// Step and time of the checkpoint.
     pub step: u64,
     pub t: f64,
+    /// Step of the last frame copied (0 if none).
+    pub last_frame_step: u64,
 }
 
 /// Creates `out` with start metadata `start` and copies into it every message of `run` up to
@@ -78,11 +81,15 @@ pub fn resume(
     let mut writer = McapWriter::create(out, start)?;
     let mut index = 0usize;
     let mut diagnostics = 0u32;
+    let mut last_frame_step = 0u64;
     run.for_each_message(|topic, _, t, seq, data| {
         if index <= last_index {
             writer.write_raw(topic, t, seq, data)?;
             if topic == DIAGNOSTICS_TOPIC {
                 diagnostics += 1;
+            }
+            if topic == PARTICLES_TOPIC {
+                last_frame_step = seq as u64;
             }
         }
         index += 1;
@@ -93,6 +100,7 @@ pub fn resume(
         writer,
         state,
         step: seq as u64,
+        last_frame_step,
         t: t_ns as f64 * 1e-9,
     })
 }

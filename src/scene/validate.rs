@@ -348,20 +348,28 @@ impl Scene {
         }
         if let Some(d) = &self.dem {
             d.validate(&self.setup())?;
-            // The DEM step follows from the contact law: a stiffness that gives no step, or more
-            // steps to t_end than a fixed time.dt may take, is a typo, not a run.
-            for (i, m) in d.material_steps(&self.setup()).iter().enumerate() {
+            // The DEM step follows from the contact law (or dem.dt): one that is zero, that takes
+            // more steps to t_end than a fixed time.dt may take, or more sub-steps in one fixed
+            // scene step, is a typo, not a run.
+            for m in d.material_steps(&self.setup()) {
                 let steps = self.time.t_end / m.step;
-                if !(m.step > 0.0 && m.step.is_finite())
+                let per_step = self.time.dt.map_or(1.0, |dt| dt / m.step);
+                let absurd = !(m.step > 0.0 && m.step.is_finite())
                     || (steps > MAX_FIXED_STEPS && self.time.max_steps.is_none())
-                {
+                    || per_step > MAX_FIXED_STEPS;
+                if absurd {
+                    let (key, value) = match d.dt {
+                        Some(dt) => ("dem.dt".to_string(), dt),
+                        None => (format!("dem.materials[{}].stiffness", m.index), m.stiffness),
+                    };
                     return Err(SceneError::invalid(
-                        format!("dem.materials[{i}].stiffness"),
-                        m.stiffness,
+                        key,
+                        value,
                         format!(
-                            "gives a DEM step of {:.3e} s (contact time {:.3e} s), {steps:.3e} steps \
-                             to t_end, more than {MAX_FIXED_STEPS:.0e}; lower the stiffness (or \
-                             give dem.dt), or set time.max_steps to run that many steps anyway",
+                            "gives a DEM step of {:.3e} s (contact time {:.3e} s): {steps:.3e} steps \
+                             to t_end, {per_step:.3e} in one scene step, beyond {MAX_FIXED_STEPS:.0e}; \
+                             lower the stiffness or raise dem.dt (time.max_steps allows many steps \
+                             to t_end, not a zero step or that many sub-steps)",
                             m.step, m.contact_time
                         ),
                     ));

@@ -94,7 +94,11 @@ impl<const D: usize> Simulation<D> {
             }
             self.append(&tail, None);
         }
-        if !parts.columns_agree() || parts.len() != self.particles.len() {
+        let mine = &self.particles;
+        let same_modules = parts.fluid.rho0.is_empty() == mine.fluid.rho0.is_empty()
+            && parts.dem.radius.is_empty() == mine.dem.radius.is_empty()
+            && parts.thermal.enthalpy.is_empty() == mine.thermal.enthalpy.is_empty();
+        if !parts.columns_agree() || parts.len() != mine.len() || !same_modules {
             return Err(StateError(
                 "the particle columns do not fit the scene".into(),
             ));

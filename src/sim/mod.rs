@@ -477,21 +477,23 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Continues a run restored from a checkpoint ([`Simulation::restore`]) whose next frame is
-    /// due at `next_output`: as [`Simulation::run`], without the initial frame.
+    /// due at `next_output` and whose last frame was of step `last_frame_step`: as
+    /// [`Simulation::run`], without the initial frame.
     pub fn resume(
         &mut self,
         observer: &mut dyn Observer,
         stop: &AtomicBool,
         next_output: f64,
+        last_frame_step: u64,
     ) -> Result<RunOutcome, SimError> {
-        self.run_from(observer, stop, Some(next_output))
+        self.run_from(observer, stop, Some((next_output, last_frame_step)))
     }
 
     fn run_from(
         &mut self,
         observer: &mut dyn Observer,
         stop: &AtomicBool,
-        resumed_at: Option<f64>,
+        resumed_at: Option<(f64, u64)>,
     ) -> Result<RunOutcome, SimError> {
         let start = Instant::now();
         let t_end = self.scene.time.t_end;
@@ -502,14 +504,14 @@ impl<const D: usize> Simulation<D> {
         let mut last_checkpoint = Instant::now();
         let mut frames = 0u64;
         let mut next_output = match resumed_at {
-            Some(next) => next,
+            Some((next, _)) => next,
             None => {
                 observer.frame(&self.frame())?;
                 frames += 1;
                 interval
             }
         };
-        let mut last_frame_step = self.step;
+        let mut last_frame_step = resumed_at.map_or(self.step, |(_, step)| step);
         // The last state that passed the checks. The modules keep their per-particle state in the
         // particles, so this one copy restores all of it (positions of step n − 1 never meet
         // temperatures of the failed step n), and the frame fields are derived from it.
