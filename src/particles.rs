@@ -131,6 +131,12 @@ pub struct Particles<const D: usize> {
     pub thermal: ThermalColumns,
 }
 
+/// Bytes of the core arrays per particle in `dim` dimensions: position and velocity, mass,
+/// density and pressure, kind (1), material and body (2 each).
+pub fn bytes_in(dim: usize) -> usize {
+    2 * dim * 8 + 3 * 8 + 1 + 2 + 2
+}
+
 impl<const D: usize> Particles<D> {
     /// Number of particles.
     pub fn len(&self) -> usize {
@@ -209,9 +215,9 @@ impl<const D: usize> Particles<D> {
         c
     }
 
-    /// Bytes held by the arrays (for memory estimates).
+    /// Bytes held by the core arrays (for memory estimates): [`bytes_in`] for `D` dimensions.
     pub fn bytes_per_particle() -> usize {
-        2 * D * 8 + 3 * 8 + 1 + 2 + 2
+        bytes_in(D)
     }
 
     /// Kinetic energy Σ ½ m |v|² of the particles of `kind` [J (per metre in 2-D)].

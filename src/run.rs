@@ -233,9 +233,6 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
         .map(|(b, n)| (b.name.clone(), b.kind, n))
         .collect();
     let n = parts.len() as f64;
-    let per = scene.neighbours_per_particle();
-    let neighbour_bytes = n * per * 4.0;
-    let state_bytes = n * Particles::<D>::bytes_per_particle() as f64 * 2.0; // state + last good copy
     let speed = timestep::reference_speed(scene, &parts);
     let limits = match &scene.fluid {
         Some(spec) => {
@@ -246,13 +243,8 @@ fn check_dim<const D: usize>(scene: &Scene) -> Result<CheckReport, SimError> {
     Ok(CheckReport {
         bodies,
         particles: parts.len(),
-        memory_bytes: neighbour_bytes + state_bytes,
-        // One row per fluid or wall particle, (neighbours + 1) entries of 8-byte value + 8-byte index.
-        ppe_matrix_bytes: if scene.fluid.is_some() {
-            n * (per + 1.0) * 16.0
-        } else {
-            0.0
-        },
+        memory_bytes: n * scene.state_and_neighbour_bytes(),
+        ppe_matrix_bytes: n * scene.ppe_row_bytes(),
         limits,
         reference_speed: speed,
         physics: scene.enabled_physics(),

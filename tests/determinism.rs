@@ -4,6 +4,8 @@
 //! DEM, the thermal step and a scene coupling all three.
 
 use isph::output::mcap::RunFile;
+
+mod common;
 use std::path::Path;
 
 /// Runs `case` (a file of cases/ with `--set`/`--scheme` arguments) at 1 and 2 threads and
@@ -30,32 +32,12 @@ fn same_at_one_and_two_threads(case: &str, args: &[&str]) {
         RunFile::open(&path).unwrap()
     };
     let (one, two) = (run("1"), run("2"));
-    let (f1, f2) = (one.frames().unwrap(), two.frames().unwrap());
-    assert!(f1.len() >= 2, "{case}: {} frames", f1.len());
-    assert_eq!(f1.len(), f2.len(), "{case} {args:?}: frame counts");
-    for (a, b) in f1.iter().zip(&f2) {
-        assert!(
-            a.same_bits(b),
-            "{case} {args:?}: frame at t = {} differs",
-            a.t
-        );
-    }
-    let strip = |mut v: serde_json::Value| {
-        if let Some(m) = v.as_object_mut() {
-            m.retain(|k, _| !k.starts_with("wall_"));
-        }
-        v
-    };
-    let (d1, d2) = (one.diagnostics().unwrap(), two.diagnostics().unwrap());
-    assert_eq!(d1.len(), d2.len(), "{case} {args:?}: step counts");
-    for (k, (a, b)) in d1.into_iter().zip(d2).enumerate() {
-        assert_eq!(
-            strip(a),
-            strip(b),
-            "{case} {args:?}: diagnostics of step {}",
-            k + 1
-        );
-    }
+    common::assert_same_run(
+        &one,
+        &two,
+        |k| k.starts_with("wall_"),
+        &format!("{case} {args:?}"),
+    );
 }
 
 #[test]

@@ -5,6 +5,8 @@
 //! DEM + heat together, and a run that appends droplets.
 
 use isph::output::mcap::RunFile;
+
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -52,26 +54,15 @@ fn assert_same_run(full: &Path, restarted: &Path, what: &str) -> usize {
         RunFile::open(full).unwrap(),
         RunFile::open(restarted).unwrap(),
     );
-    let (fa, fb) = (a.frames().unwrap(), b.frames().unwrap());
-    assert!(fa.len() >= 3, "{what}: {} frames", fa.len());
-    assert_eq!(fa.len(), fb.len(), "{what}: frame counts");
-    for (x, y) in fa.iter().zip(&fb) {
-        assert!(x.same_bits(y), "{what}: frame at t = {} differs", x.t);
-    }
-    let strip = |mut v: serde_json::Value| {
-        if let Some(m) = v.as_object_mut() {
-            m.retain(|k, _| !k.starts_with("wall_") && !k.contains("reused_"));
-        }
-        v
-    };
-    let (da, db) = (a.diagnostics().unwrap(), b.diagnostics().unwrap());
-    assert_eq!(da.len(), db.len(), "{what}: step counts");
-    for (k, (x, y)) in da.into_iter().zip(db).enumerate() {
-        assert_eq!(strip(x), strip(y), "{what}: diagnostics of step {}", k + 1);
-    }
+    let frames = common::assert_same_run(
+        &a,
+        &b,
+        |k| k.starts_with("wall_") || k.contains("reused_"),
+        what,
+    );
     let end = b.summary().unwrap().metadata["isph.end"]["status"].clone();
     assert_eq!(end, "completed", "{what}: the restarted run's end");
-    fa.len()
+    frames
 }
 
 /// Runs `scene` through, and again stopped after `stop_after` steps and restarted; the two

@@ -47,9 +47,6 @@ pub struct Resumed {
     pub writer: McapWriter,
     /// The encoded state of the checkpoint ([`crate::output::StateReader`]).
     pub state: Vec<u8>,
-    /// Step and time of the checkpoint.
-    pub step: u64,
-    pub t: f64,
     /// Step of the last frame copied (0 if none).
     pub last_frame_step: u64,
 }
@@ -65,14 +62,14 @@ pub fn resume(
 ) -> Result<Resumed, OutputError> {
     let mut last = None;
     let mut index = 0usize;
-    run.for_each_message(|topic, _, t, seq, data| {
+    run.for_each_message(|topic, _, _, _, data| {
         if topic == CHECKPOINT_TOPIC {
-            last = Some((index, t, seq, data.to_vec()));
+            last = Some((index, data.to_vec()));
         }
         index += 1;
         Ok(())
     })?;
-    let Some((last_index, t_ns, seq, state)) = last else {
+    let Some((last_index, state)) = last else {
         return Err(run.format(
             "the file holds no checkpoint to restart from (a run writes one every \
              time.checkpoint_interval seconds of wall time and when it ends)",
@@ -99,8 +96,6 @@ pub fn resume(
     Ok(Resumed {
         writer,
         state,
-        step: seq as u64,
         last_frame_step,
-        t: t_ns as f64 * 1e-9,
     })
 }

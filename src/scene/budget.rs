@@ -56,19 +56,27 @@ impl Scene {
         }
     }
 
-    /// Bytes a run holds per particle: its state twice (the state and the last good copy;
-    /// positions, velocities, mass, density, pressure, kind, material, body), its neighbour-list
-    /// entries (4 bytes each) and, with `[fluid]`, its PPE row (8-byte value and index per entry).
-    /// Module columns and a Cholesky factor come on top (`isph check` says how much).
-    pub fn bytes_per_particle(&self) -> f64 {
-        let state = (2 * self.dim * 8 + 3 * 8 + 5) as f64;
-        let per = self.neighbours_per_particle();
-        let ppe = if self.fluid.is_some() {
-            (per + 1.0) * 16.0
+    /// Bytes a run holds per particle for its state twice (the state and the last good copy,
+    /// [`crate::particles::bytes_in`]) and its neighbour-list entries (4 bytes each).
+    pub fn state_and_neighbour_bytes(&self) -> f64 {
+        2.0 * crate::particles::bytes_in(self.dim) as f64 + 4.0 * self.neighbours_per_particle()
+    }
+
+    /// Bytes of a particle's PPE row with `[fluid]` (an 8-byte value and index per entry, the
+    /// neighbours and the diagonal), 0 without.
+    pub fn ppe_row_bytes(&self) -> f64 {
+        if self.fluid.is_some() {
+            (self.neighbours_per_particle() + 1.0) * 16.0
         } else {
             0.0
-        };
-        2.0 * state + 4.0 * per + ppe
+        }
+    }
+
+    /// Bytes a run holds per particle: [`Scene::state_and_neighbour_bytes`] and
+    /// [`Scene::ppe_row_bytes`]. Module columns and a Cholesky factor come on top (`isph check`
+    /// says how much).
+    pub fn bytes_per_particle(&self) -> f64 {
+        self.state_and_neighbour_bytes() + self.ppe_row_bytes()
     }
 
     /// Refuses scenes whose lattices would hold more than [`MAX_PARTICLES`] particles, or need
