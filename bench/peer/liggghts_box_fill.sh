@@ -17,6 +17,8 @@
 # final positions), and the ratio.
 #
 # Needs the Debian package `liggghts` (installed with apt-get when run as root) and python3.
+# With ISPH_BASELINE=/path/to/another/isph, that binary runs the same fill right after isph
+# (the before of a change, measured in the same sitting).
 # Usage: bash bench/peer/liggghts_box_fill.sh [T_END] [NP]   (from the repository root; defaults
 # 0.05 s and 2 MPI processes for LIGGGHTS; isph uses every core). The full box is 76 800 grains:
 # about 2 min for isph and 1 min for LIGGGHTS here.
@@ -91,10 +93,18 @@ run $steps
 write_dump grains custom $work/final.dump id type x y z
 EOF
 
-start=$(date +%s.%N)
-"$isph" run "$scene" --set "time.t_end=$t_end" --set "time.output_interval=$t_end" \
-    --set "time.dt=$(python3 -c "print(repr(40 * $dem_dt))")" --out "$work/isph.mcap" --quiet
-ours=$(echo "$(date +%s.%N) - $start" | bc -l)
+# The wall time of one isph binary on the fill.
+time_isph() {
+    local start
+    start=$(date +%s.%N)
+    "$1" run "$scene" --set "time.t_end=$t_end" --set "time.output_interval=$t_end" \
+        --set "time.dt=$(python3 -c "print(repr(40 * $dem_dt))")" --out "$2" --quiet
+    echo "$(date +%s.%N) - $start" | bc -l
+}
+ours=$(time_isph "$isph" "$work/isph.mcap")
+if [ -n "${ISPH_BASELINE:-}" ]; then
+    baseline=$(time_isph "$ISPH_BASELINE" "$work/baseline.mcap")
+fi
 "$isph" export "$work/isph.mcap" --vtk "$work/end" --quiet > /dev/null
 last=$(ls "$work"/end/*.vtu | tail -1)
 ours_packing=$(python3 "$helper" packing "$last" "$d")
@@ -116,3 +126,8 @@ printf 'isph (%s threads): %.1f s wall, %.0f ns per grain-step, bed packing %s\n
 printf 'LIGGGHTS 3.8 (%s MPI processes): %.1f s wall, %.0f ns per grain-step, bed packing %s\n' \
     "$np" "$peer" "$(echo "$peer * 1000000000 / $per" | bc -l)" "$peer_packing"
 printf 'isph / LIGGGHTS wall time: %.2f\n' "$(echo "$ours / $peer" | bc -l)"
+if [ -n "${baseline:-}" ]; then
+    printf 'baseline isph (%s): %.1f s wall, %.0f ns per grain-step; isph / baseline %.2f\n' \
+        "$ISPH_BASELINE" "$baseline" "$(echo "$baseline * 1000000000 / $per" | bc -l)" \
+        "$(echo "$ours / $baseline" | bc -l)"
+fi
