@@ -146,12 +146,15 @@ impl LinearSolver for AutoSolver {
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an
 /// identity row (an unknown pinned to a fixed value).
 pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> CsMat<f64> {
+    let rows: Vec<Vec<(usize, f64)>> = rows.collect();
     let m = rows.len();
+    // Sized once: growing two arrays of ~10^5 entries by doubling cost more than filling them.
+    let nnz: usize = rows.iter().map(|r| r.len().max(1)).sum();
     let mut indptr = Vec::with_capacity(m + 1);
-    let mut indices = Vec::new();
-    let mut data = Vec::new();
+    let mut indices = Vec::with_capacity(nnz);
+    let mut data = Vec::with_capacity(nnz);
     indptr.push(0);
-    for (i, entries) in rows.enumerate() {
+    for (i, entries) in rows.into_iter().enumerate() {
         if entries.is_empty() {
             indices.push(i);
             data.push(1.0);

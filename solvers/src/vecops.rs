@@ -70,14 +70,19 @@ pub fn zip_apply(y: &mut [f64], x: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
 
 /// Sorts a row's entries by column and adds up entries of the same column (a pair and a mirror
 /// ghost of the same particle, the contributions of one aggregate to a prolongator row).
+/// In place: no second row is allocated (the PPE merges one row per unknown every step).
 pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
     entries.sort_unstable_by_key(|e| e.0);
-    let mut merged: Vec<(usize, f64)> = Vec::with_capacity(entries.len());
-    for (j, v) in entries {
-        match merged.last_mut() {
-            Some(last) if last.0 == j => last.1 += v,
-            _ => merged.push((j, v)),
+    let mut kept = 0;
+    for k in 0..entries.len() {
+        let (j, v) = entries[k];
+        if kept > 0 && entries[kept - 1].0 == j {
+            entries[kept - 1].1 += v;
+        } else {
+            entries[kept] = (j, v);
+            kept += 1;
         }
     }
-    merged
+    entries.truncate(kept);
+    entries
 }
