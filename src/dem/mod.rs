@@ -45,7 +45,7 @@ use crate::operators::Pairs;
 use crate::particles::{DemColumns, Kind, Particles, Vector};
 use crate::setup::{SceneError, Setup, Shape};
 use contact::{PairLaw, V3};
-use pairs::{PairOut, PairSlot};
+use pairs::{PairLoad, PairSlot};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -140,8 +140,9 @@ pub struct Dem<const D: usize> {
     /// Per grain, the pairs in which it is the partner j (`reverse_start` over particle indices).
     reverse_start: Vec<usize>,
     reverse: Vec<u32>,
-    /// The last evaluation of each pair.
-    pair_out: Vec<PairOut>,
+    /// The last evaluation of each pair: its overlap (0: not touching) and what it exerted.
+    pair_overlap: Vec<f64>,
+    pair_load: Vec<PairLoad>,
     /// Acceleration and angular acceleration of the last force evaluation.
     acc: Vec<Vector<D>>,
     alpha: Vec<V3>,
@@ -303,7 +304,8 @@ impl<const D: usize> Dem<D> {
             pair_slots: Vec::new(),
             reverse_start: Vec::new(),
             reverse: Vec::new(),
-            pair_out: Vec::new(),
+            pair_overlap: Vec::new(),
+            pair_load: Vec::new(),
             acc: vec![Vector::<D>::zeros(); n],
             alpha: vec![V3::zeros(); n],
             primed: false,

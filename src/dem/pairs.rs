@@ -19,13 +19,15 @@ pub(super) struct PairSlot {
     pub(super) spring: V3,
 }
 
-/// One pair's contact: force on i (−it on j), torques on i and j, overlap (0: not touching).
+/// What one pair's contact exerts: force on i (−it on j), torques on i and j. Kept apart from the
+/// pair's overlap (0: not touching), which every sum reads first: most candidates do not touch,
+/// and their evaluation then writes and reads 8 bytes instead of 80 (the force pass of a loose
+/// fill is bound by that traffic).
 #[derive(Debug, Clone, Copy, Default)]
-pub(super) struct PairOut {
+pub(super) struct PairLoad {
     force: V3,
     torque_i: V3,
     torque_j: V3,
-    overlap: f64,
 }
 
 pub(super) fn to3<const D: usize>(v: &Vector<D>) -> V3 {
@@ -76,13 +78,25 @@ impl<const D: usize> Dem<D> {
         max_overlap: &mut f64,
     ) {
         let mut slots = std::mem::take(&mut self.pair_slots);
-        let mut out = std::mem::take(&mut self.pair_out);
+        let mut overlap = std::mem::take(&mut self.pair_overlap);
+        let mut load = std::mem::take(&mut self.pair_load);
+        overlap.resize(slots.len(), 0.0);
+        load.resize(slots.len(), PairLoad::default());
         let this = &*self;
         slots
             .par_iter_mut()
+            .zip(overlap.par_iter_mut())
+            .zip(load.par_iter_mut())
             .with_min_len(1024)
-            .map(|slot| this.pair_force(slot, parts, pairs, h))
-            .collect_into_vec(&mut out);
+            .for_each(|((slot, overlap), load)| {
+                *overlap = match this.pair_force(slot, parts, pairs, h) {
+                    Some((depth, exerted)) => {
+                        *load = exerted;
+                        depth
+                    }
+                    None => 0.0,
+                }
+            });
         self.pair_slots = slots;
         let this = &*self;
         let loads: Vec<GrainLoad> = grains
@@ -90,27 +104,28 @@ impl<const D: usize> Dem<D> {
             .with_min_len(512)
             .map(|&a| {
                 let (mut f, mut m, mut count, mut worst) = (V3::zeros(), V3::zeros(), 0, 0.0f64);
-                for o in &out[this.pair_start[a]..this.pair_start[a + 1]] {
-                    if o.overlap > 0.0 {
-                        f += o.force;
-                        m += o.torque_i;
+                for p in this.pair_start[a]..this.pair_start[a + 1] {
+                    if overlap[p] > 0.0 {
+                        f += load[p].force;
+                        m += load[p].torque_i;
                         count += 1;
-                        worst = worst.max(o.overlap / (2.0 * parts.dem.radius[a]));
+                        worst = worst.max(overlap[p] / (2.0 * parts.dem.radius[a]));
                     }
                 }
                 for &p in &this.reverse[this.reverse_start[a]..this.reverse_start[a + 1]] {
-                    let o = &out[p as usize];
-                    if o.overlap > 0.0 {
-                        f -= o.force;
-                        m += o.torque_j;
+                    let p = p as usize;
+                    if overlap[p] > 0.0 {
+                        f -= load[p].force;
+                        m += load[p].torque_j;
                         count += 1;
-                        worst = worst.max(o.overlap / (2.0 * parts.dem.radius[a]));
+                        worst = worst.max(overlap[p] / (2.0 * parts.dem.radius[a]));
                     }
                 }
                 (f, m, count, worst)
             })
             .collect();
-        self.pair_out = out;
+        self.pair_overlap = overlap;
+        self.pair_load = load;
         *contacts = 0;
         for (k, (&a, (f, m, count, overlap))) in grains.iter().zip(loads).enumerate() {
             let mass = parts.mass[a];
@@ -222,14 +237,15 @@ impl<const D: usize> Dem<D> {
         self.grain_ids = grains.to_vec();
     }
 
-    /// One pair's contact at the current state; advances its spring by `h`.
+    /// One pair's contact at the current state, its overlap and what it exerts (`None`: not
+    /// touching); advances its spring by `h`.
     fn pair_force(
         &self,
         slot: &mut PairSlot,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
         h: f64,
-    ) -> PairOut {
+    ) -> Option<(f64, PairLoad)> {
         let (a, b) = (slot.i as usize, slot.j as usize);
         let (ra, rb) = (parts.dem.radius[a], parts.dem.radius[b]);
         let d = to3::<D>(&pairs.domain.displacement(&parts.x[b], &parts.x[a]));
@@ -238,7 +254,7 @@ impl<const D: usize> Dem<D> {
         if dist2 >= reach * reach || dist2 == 0.0 {
             // Not touching: the contact (if any) ended, and its history with it.
             slot.spring = V3::zeros();
-            return PairOut::default();
+            return None;
         }
         let dist = dist2.sqrt();
         let overlap = reach - dist;
@@ -248,7 +264,7 @@ impl<const D: usize> Dem<D> {
         let b_grain = self.moves(parts, b);
         if !b_grain && !parts.kind[b].is_boundary() {
             slot.spring = V3::zeros();
-            return PairOut::default();
+            return None;
         }
         let (wb, vb) = if b_grain {
             (parts.dem.omega[b], to3::<D>(&parts.v[b]))
@@ -264,11 +280,13 @@ impl<const D: usize> Dem<D> {
         let law = self.contact_law(a, b, ra, b_grain, rb);
         let r = contact::contact(&law, n, overlap, rel_v, slot.spring, h, ra, rb, wa - wb);
         slot.spring = r.spring;
-        PairOut {
-            force: r.force,
-            torque_i: r.torque_i,
-            torque_j: r.torque_j,
+        Some((
             overlap,
-        }
+            PairLoad {
+                force: r.force,
+                torque_i: r.torque_i,
+                torque_j: r.torque_j,
+            },
+        ))
     }
 }
