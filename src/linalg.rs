@@ -145,8 +145,7 @@ impl LinearSolver for AutoSolver {
 
 /// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an
 /// identity row (an unknown pinned to a fixed value).
-pub fn csr_from_rows(rows: impl ExactSizeIterator<Item = Vec<(usize, f64)>>) -> CsMat<f64> {
-    let rows: Vec<Vec<(usize, f64)>> = rows.collect();
+pub fn csr_from_rows(rows: Vec<Vec<(usize, f64)>>) -> CsMat<f64> {
     let m = rows.len();
     // Sized once: growing two arrays of ~10^5 entries by doubling cost more than filling them.
     let nnz: usize = rows.iter().map(|r| r.len().max(1)).sum();
@@ -239,7 +238,7 @@ mod tests {
             }
             merge_row(row)
         });
-        csr_from_rows(rows.collect::<Vec<_>>().into_iter())
+        csr_from_rows(rows.collect())
     }
 
     #[test]
@@ -266,7 +265,7 @@ mod tests {
             row.push((i, diag));
             merge_row(row)
         });
-        let a = csr_from_rows(rows.collect::<Vec<_>>().into_iter());
+        let a = csr_from_rows(rows.collect());
         let b: Vec<f64> = (0..points.len()).map(|i| ((i % 11) as f64) - 5.0).collect();
         let order = nested_dissection(&points, reach);
         let mut seen = vec![false; points.len()];
@@ -339,7 +338,7 @@ mod tests {
             vec![],
             merge_row(vec![(2, 3.0), (0, -0.5), (0, -0.5)]),
         ];
-        let a = csr_from_rows(rows.into_iter());
+        let a = csr_from_rows(rows);
         let dense = a.to_dense();
         let expected = [[2.0, -1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 3.0]];
         for i in 0..3 {

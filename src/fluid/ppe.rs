@@ -256,7 +256,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
         .collect();
     let (mut rows, mut b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
     pin(&floating, &mut rows, &mut b);
-    let a = crate::linalg::csr_from_rows(rows.into_iter());
+    let a = crate::linalg::csr_from_rows(rows);
     PpeSystem {
         a,
         b,

@@ -572,6 +572,6 @@ impl<const D: usize> Thermal<D> {
                 crate::linalg::merge_row(entries)
             })
             .collect();
-        crate::linalg::csr_from_rows(rows.into_iter())
+        crate::linalg::csr_from_rows(rows)
     }
 }
