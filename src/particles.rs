@@ -71,6 +71,8 @@ pub struct FluidColumns {
     pub mu: Vec<f64>,
     /// Free-surface flag of the last step.
     pub surface: Vec<bool>,
+    /// Grains are moving boundary particles of the fluid (`fluid.grains = "resolved"`).
+    pub resolved_grains: bool,
 }
 
 /// The DEM's per-particle state (empty without `[dem]`).
@@ -146,6 +148,37 @@ impl<const D: usize> Particles<D> {
     /// True when there are no particles.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
+    }
+
+    /// Particle `a` bounds the fluid: a wall, solid or driven body, or a grain when grains are
+    /// resolved ([`FluidColumns::resolved_grains`]).
+    #[inline]
+    pub fn bounds_fluid(&self, a: usize) -> bool {
+        self.kind[a].is_boundary() || self.is_resolved_grain(a)
+    }
+
+    /// Particle `a` is a fluid boundary that moves: a driven body or a resolved grain. Its velocity
+    /// enters the fluid's ∇·u*, viscosity and wall contact.
+    #[inline]
+    pub fn moving_boundary(&self, a: usize) -> bool {
+        self.kind[a] == Kind::Driven || self.is_resolved_grain(a)
+    }
+
+    #[inline]
+    fn is_resolved_grain(&self, a: usize) -> bool {
+        self.fluid.resolved_grains && self.kind[a] == Kind::Grain
+    }
+
+    /// The mass particle `a` has in the fluid's sums: its own, but for a resolved grain the mass
+    /// of the d^D cell it stands for, ρ d^D (the flux-melting paper's particles are the spacing
+    /// and count once in the number density, whatever the sphere inside holds).
+    #[inline]
+    pub fn fluid_mass(&self, a: usize) -> f64 {
+        if self.is_resolved_grain(a) {
+            self.fluid.rho0[a] * (2.0 * self.dem.radius[a]).powi(D as i32)
+        } else {
+            self.mass[a]
+        }
     }
 
     /// Appends one particle at rest with pressure zero.
@@ -285,6 +318,8 @@ impl<const D: usize> Particles<D> {
             rho0: r.f64s("fluid.rho0")?,
             mu: r.f64s("fluid.mu")?,
             surface: r.flags("fluid.surface")?,
+            // A scene setting, not state: the simulation restoring the file sets it.
+            resolved_grains: false,
         };
         p.dem = DemColumns {
             radius: r.f64s("dem.radius")?,

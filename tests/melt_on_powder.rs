@@ -1,39 +1,269 @@
-//! Melt against powder at d ≈ Δx (issue 16, G8): a 3 mm molten-flux layer on a 5 mm bed of 0.5 mm
-//! grains must not run into it by more than one grain diameter (the aim of welding_scenes.md, G8:
-//! the flux-melting paper's melt pools on the powder). Today's coupling is unresolved, so the
-//! melt falls through the bed.
+//! Melt against powder at d ≈ Δx (issue 16, G8; welding_scenes.md G8): grains resolved as moving
+//! boundary particles of the fluid (`fluid.grains = "resolved"`).
+//!
+//! - A 3 mm molten-flux layer on a 5 mm bed of 0.5 mm grains must not run into it by more than
+//!   one grain diameter (the flux-melting paper's melt pools on the powder).
+//! - Archimedes: a fixed cluster of grains in still water feels the weight of the water its
+//!   cells displace, ρ g N d^D (within 5 %); free, the same cluster stays where it is.
+//! - A floating lid of grains: the floor carries the water and the lid (within 2 % of the total).
 
+use isph::coupling::grain_fluid::resolved_load_on;
+use isph::operators::Pairs;
 use isph::particles::Kind;
 use isph::scene::Scene;
 use isph::sim::Simulation;
 
+/// Depth of each melt particle below the highest grain within one diameter of it sideways
+/// (periodic along y with period `ly`), in diameters `d`; the largest over the melt. Positive
+/// when some melt particle is inside the bed, whatever the bed's top does (a cubic lattice bed
+/// compacts under the load).
+fn local_penetration(sim: &Simulation<3>, d: f64, ly: f64) -> f64 {
+    let p = &sim.particles;
+    let grains: Vec<usize> = (0..p.len()).filter(|&a| p.kind[a] == Kind::Grain).collect();
+    let mut worst = f64::NEG_INFINITY;
+    for a in (0..p.len()).filter(|&a| p.kind[a] == Kind::Fluid) {
+        let top = grains
+            .iter()
+            .filter(|&&g| {
+                let dx = p.x[a][0] - p.x[g][0];
+                let mut dy = p.x[a][1] - p.x[g][1];
+                dy -= ly * (dy / ly).round();
+                dx * dx + dy * dy < d * d
+            })
+            .map(|&g| p.x[g][2])
+            .fold(f64::NEG_INFINITY, f64::max);
+        if top.is_finite() {
+            worst = worst.max((top - p.x[a][2]) / d);
+        }
+    }
+    worst
+}
+
+/// `cases/melt_on_bed_3d.toml` to 0.25 s, past the bed's compaction under the melt (0.10 to
+/// 0.15 s: the cubic lattice bed settles by 2 diameters). Checked every 0.05 s. Measured with
+/// the unresolved coupling: the melt fell through the whole bed by 0.05 s (12.7 d at 0.1 s).
 #[test]
-#[ignore = "aim missed (issue 16, G8): the unresolved coupling lets the melt fall through the 5 mm \
-            bed to the floor by t = 0.05 s (lowest melt particle 12.7 d into the bed at 0.1 s, i.e. \
-            1.08 mm into the floor walls, 2 removed as lone escapers; aim < 1 d); needs grains as \
-            moving boundary particles of the fluid"]
 fn molten_flux_pools_on_a_powder_bed() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(
         &root.join("cases/melt_on_bed_3d.toml"),
-        &["time.t_end=0.1".to_string()],
+        &["time.t_end=0.25".to_string()],
     )
     .unwrap();
-    let d = 0.0005;
+    let (d, ly) = (0.0005, 0.004);
     let mut sim = Simulation::<3>::new(scene).unwrap();
-    while sim.t < 0.1 * (1.0 - 1e-12) {
-        sim.step_once().unwrap();
+    let mut worst = f64::NEG_INFINITY;
+    for k in 1..=5 {
+        let t = 0.05 * k as f64;
+        while sim.t < t * (1.0 - 1e-12) {
+            sim.step_once().unwrap();
+        }
+        let pen = local_penetration(&sim, d, ly);
+        let p = &sim.particles;
+        let top = (0..p.len())
+            .filter(|&a| p.kind[a] == Kind::Grain)
+            .map(|a| p.x[a][2])
+            .fold(f64::NEG_INFINITY, f64::max);
+        println!(
+            "melt on powder, t = {t:.2} s: deepest melt particle {pen:+.2} d below the local bed top; highest grain {:.2} mm",
+            top * 1e3
+        );
+        worst = worst.max(pen);
     }
-    let p = &sim.particles;
-    let lowest = (0..p.len())
-        .filter(|&a| p.kind[a] == Kind::Fluid)
-        .map(|a| p.x[a][2])
-        .fold(f64::INFINITY, f64::min);
-    // The bed's top is at 5 mm; the lowest melt particle starts at 5 mm + Δx/2.
-    let penetration = (0.005 + 0.5 * d - lowest) / d;
-    println!(
-        "melt on powder: lowest melt particle {:.2} mm, {penetration:.1} d into the bed",
-        lowest * 1e3
+    assert!(worst < 1.0, "the melt ran {worst:.2} d into the bed");
+}
+
+/// A 2-D tank scene: water `water` (boxes), grains `grains` (boxes) of density `grain_density`,
+/// container 0.3 m wide, dx = d = 1 cm.
+fn tank_with_grains(
+    water: &[[f64; 4]],
+    grains: &[[f64; 4]],
+    grain_density: f64,
+    t_end: f64,
+) -> Scene {
+    let mut text = format!(
+        r#"
+name = "grains_in_tank_2d"
+dim = 2
+dx = 0.01
+kernel = "wendland_c2"
+h_over_dx = 1.3
+gravity = [0.0, -9.81]
+[domain]
+min = [-0.05, -0.05]
+max = [0.35, 0.45]
+[time]
+t_end = {t_end}
+output_interval = {t_end}
+cfl = 0.2
+[[materials]]
+name = "water"
+density = 1000.0
+viscosity = 0.01
+[[materials]]
+name = "grain"
+density = {grain_density}
+[[bodies]]
+name = "tank"
+kind = "wall"
+material = "water"
+shape = {{ type = "container", min = [0.0, 0.0], max = [0.3, 0.4], layers = 3 }}
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+grains = "resolved"
+[dem]
+steps_per_contact = 20
+[[dem.materials]]
+material = "grain"
+diameter = 0.01
+stiffness = 1.0e6
+restitution = 0.5
+friction = 0.1
+"#
     );
-    assert!(penetration < 1.0, "{penetration} d");
+    for (kind, material, boxes) in [("fluid", "water", water), ("grain", "grain", grains)] {
+        for (i, b) in boxes.iter().enumerate() {
+            text += &format!(
+                "[[bodies]]\nname = \"{kind}{i}\"\nkind = \"{kind}\"\nmaterial = \"{material}\"\nshape = {{ type = \"box\", min = [{}, {}], max = [{}, {}] }}\n",
+                b[0], b[1], b[2], b[3]
+            );
+        }
+    }
+    let scene = Scene::parse(&text, "grains_in_tank_2d", &[]).unwrap();
+    scene.validate().unwrap();
+    scene
+}
+
+/// The 2-D tank with a 6 × 6 cluster of grains in the middle of its 0.3 m of water, the grains of
+/// density ρ_w · 4/π, so that each weighs the water of its d² cell, and the cluster's grains.
+fn tank_with_cluster(t_end: f64) -> (Scene, f64) {
+    let water = [
+        [0.0, 0.0, 0.3, 0.12],
+        [0.0, 0.18, 0.3, 0.3],
+        [0.0, 0.12, 0.12, 0.18],
+        [0.18, 0.12, 0.3, 0.18],
+    ];
+    let cluster = [[0.12, 0.12, 0.18, 0.18]];
+    let weight = 1000.0 * 9.81 * 36.0 * 0.01 * 0.01;
+    (
+        tank_with_grains(&water, &cluster, 1000.0 * 4.0 / std::f64::consts::PI, t_end),
+        weight,
+    )
+}
+
+/// Archimedes: the cluster held fixed (no DEM), the fluid's pressure force on it,
+/// Σ_g [`resolved_load_on`], must be the weight of the water its cells displace, ρ_w g N d²
+/// (the resolved grain stands for its d² cell), within 5 % at every step to 0.2 s, while the
+/// water around it stays still.
+#[test]
+fn a_fixed_cluster_of_grains_feels_the_weight_of_the_water_it_displaces() {
+    let (scene, expected) = tank_with_cluster(0.2);
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    sim.dem = None;
+    let grains: Vec<usize> = (0..sim.particles.len())
+        .filter(|&a| sim.particles.kind[a] == Kind::Grain)
+        .collect();
+    let (mut worst, mut steps, mut v_max) = (0.0f64, 0, 0.0f64);
+    while sim.t < 0.2 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+        steps += 1;
+        let pairs = Pairs {
+            x: &sim.particles.x,
+            nl: &sim.neighbours,
+            kernel: &sim.kernel,
+            domain: &sim.domain,
+        };
+        let core = &sim.fluid.as_ref().unwrap().core;
+        let lift: f64 = grains
+            .iter()
+            .filter_map(|&g| resolved_load_on(g, &sim.particles, &pairs, core))
+            .map(|l| l.force[1])
+            .sum();
+        worst = worst.max((lift / expected - 1.0).abs());
+        let p = &sim.particles;
+        v_max = (0..p.len())
+            .filter(|&a| p.kind[a] == Kind::Fluid)
+            .map(|a| p.v[a].norm())
+            .fold(v_max, f64::max);
+    }
+    println!(
+        "Archimedes (fixed cluster): fluid force within {:.3} % of rho g N d^2 = {expected:.3} N/m over {steps} steps; water v_max {v_max:.2e} m/s",
+        100.0 * worst
+    );
+    assert!(worst < 0.05, "{worst}");
+    assert!(v_max < 1e-6, "{v_max}");
+}
+
+/// The same cluster free (DEM): held by its buoyancy alone, it must stay where it is within
+/// 0.1 d over 0.2 s. The first step's DEM reads the start's pressure, 0, so the cluster falls at
+/// g for one step (1 cm/s) and then bobs on the density-error term; neither is physics, both
+/// are bounded here.
+#[test]
+fn a_neutrally_buoyant_cluster_of_grains_stays_in_place() {
+    let (scene, _) = tank_with_cluster(0.2);
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let grains: Vec<usize> = (0..sim.particles.len())
+        .filter(|&a| sim.particles.kind[a] == Kind::Grain)
+        .collect();
+    let centre = |sim: &Simulation<2>| {
+        grains.iter().map(|&a| sim.particles.x[a][1]).sum::<f64>() / grains.len() as f64
+    };
+    let y0 = centre(&sim);
+    let mut worst = 0.0f64;
+    while sim.t < 0.2 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+        worst = worst.max((centre(&sim) - y0).abs() / 0.01);
+    }
+    println!("neutrally buoyant cluster: centre within {worst:.4} d of its start over 0.2 s");
+    assert!(worst < 0.1, "{worst}");
+}
+
+/// A lid of 3 × 20 grains (density 1000, a cell's bulk 785 kg/m³) floating on 0.15 m of water over
+/// the middle two thirds of a 0.3 m tank, started at its draft of 2 layers: after 0.6 s the floor
+/// carries the water's weight and the lid's, within 2 % of their sum (welding_scenes.md G8's
+/// bound for the floor pressure under a floating lid; averaged over the last 0.2 s: the lid still
+/// bobs). The floor force is the bottom row's pressure extended to the floor, Σ (p + ρ g Δx/2) Δx.
+#[test]
+fn a_floating_lid_weighs_on_the_floor_through_the_water() {
+    let (rho_w, g, dx) = (1000.0, 9.81, 0.01);
+    let water = [
+        [0.0, 0.0, 0.05, 0.15],
+        [0.25, 0.0, 0.3, 0.15],
+        [0.05, 0.0, 0.25, 0.13],
+    ];
+    let lid = [[0.05, 0.13, 0.25, 0.16]];
+    let scene = tank_with_grains(&water, &lid, 1000.0, 0.6);
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let p = &sim.particles;
+    let water_weight: f64 = (0..p.len())
+        .filter(|&a| p.kind[a] == Kind::Fluid)
+        .map(|a| p.mass[a] * g)
+        .sum();
+    let lid_weight: f64 = (0..p.len())
+        .filter(|&a| p.kind[a] == Kind::Grain)
+        .map(|a| p.mass[a] * g)
+        .sum();
+    let (mut sum, mut samples) = (0.0, 0);
+    while sim.t < 0.6 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+        if sim.t >= 0.4 {
+            let p = &sim.particles;
+            let floor: f64 = (0..p.len())
+                .filter(|&a| p.kind[a] == Kind::Fluid && p.x[a][1] < dx)
+                .map(|a| (p.p[a] + rho_w * g * 0.5 * dx) * dx)
+                .sum();
+            sum += floor;
+            samples += 1;
+        }
+    }
+    let floor = sum / samples as f64;
+    let total = water_weight + lid_weight;
+    let lid_share = (floor - water_weight) / lid_weight;
+    println!(
+        "floating lid: floor force {floor:.2} N/m, water {water_weight:.2} + lid {lid_weight:.2} = {total:.2}; error {:+.2} % of the total, the lid's share carried {:.3}",
+        100.0 * (floor / total - 1.0),
+        lid_share
+    );
+    assert!((floor / total - 1.0).abs() < 0.02);
 }

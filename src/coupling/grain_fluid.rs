@@ -24,6 +24,26 @@
 //! Limits: no volume fraction in the fluid equations (a dense bed is as permeable as the drag of
 //! single spheres makes it, no Ergun/Di Felice hindrance), grains smaller than or as large as the
 //! spacing; a grain with less than 30 % of its support in fluid feels nothing.
+//!
+//! **Resolved grains** (`fluid.grains = "resolved"`, for d ≈ Δx, welding_scenes.md G8): the fluid
+//! sees each grain as a moving boundary particle standing for a d^D cell (PPE rows like a wall's,
+//! its velocity in ∇·u*, viscosity and wall contact, [`crate::particles::Particles::bounds_fluid`]),
+//! and the grain feels the pressure on its wetted side in the pairwise symmetric form
+//! F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f (Monaghan 1992, eq. 3.3, in volumes; f the lattice
+//! gradient factor, so a grain in a linear pressure field feels −V_g ∇p), from the pressures of the
+//! last step (none in the first). No drag: the fluid cannot pass through the cell, and
+//! its viscous pull on the grains is not exchanged.
+//!
+//! For the pressure the grains are obstacles at rest where they are (walls at rest in ∇·u*,
+//! Neumann rows ∂p/∂n = ρ0 g·n); a grain that moves into the fluid is answered through the
+//! density-error term and wall contact. With its velocity in ∇·u* instead (kinematic coupling),
+//! this staggered explicit coupling is unstable for grains that push more fluid than they weigh
+//! (the added-mass instability of partitioned fluid–structure schemes): a neutrally buoyant
+//! 6 × 6 cluster in water blew up within 8 steps, within 100 with the grain's mean velocity over
+//! the step, and an implicit added mass (m + m_a) a = F + m_a aⁿ (Banks, Henshaw & Schwendeman
+//! 2014) held it only at m_a = 3 ρ V_g, a tuned constant. The price: no added mass and no form
+//! drag on grains moving through a melt; a monolithic solve (grain velocities as unknowns of
+//! the projection, Gissler et al. 2019) is what would give them.
 
 use crate::dem::{Dem, DemError, DemReport, ExternalLoad};
 use crate::fluid::FluidCore;
@@ -116,6 +136,32 @@ pub fn load_on<const D: usize>(
     })
 }
 
+/// The fluid's pressure on resolved grain `g` (module doc), or `None` without fluid neighbours:
+/// F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f, V_g = d^D, V_f = m_f/ρ0_f, f the lattice
+/// gradient factor of `fluid`.
+pub fn resolved_load_on<const D: usize>(
+    g: usize,
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    fluid: &FluidCore<D>,
+) -> Option<ExternalLoad<D>> {
+    let v_g = parts.fluid_mass(g) / parts.fluid.rho0[g];
+    let mut sum = Vector::<D>::zeros();
+    let mut wet = false;
+    pairs.for_each(g, |f, r_gf, r| {
+        if parts.kind[f] == Kind::Fluid && r > 0.0 {
+            let v_f = parts.mass[f] / parts.fluid.rho0[f];
+            sum += pairs.kernel.grad(&r_gf, r) * (v_f * (parts.p[g] + parts.p[f]));
+            wet = true;
+        }
+    });
+    wet.then(|| ExternalLoad {
+        force: -sum * (v_g / fluid.gradient_factor),
+        beta: 0.0,
+        velocity: parts.v[g],
+    })
+}
+
 /// Spreads the reaction −`drag` of grain `g` over the fluid neighbours its `load` was read from,
 /// as accelerations (weights V_f W_gf / Σ V_f W_gf, so the fluid takes exactly −drag).
 pub fn spread_reaction<const D: usize>(
@@ -139,7 +185,8 @@ pub fn spread_reaction<const D: usize>(
 /// One DEM step of grains in a fluid, both ways: the fluid's load on every grain the DEM moves
 /// (read at the start of the step, [`load_on`]), the DEM's sub-steps under it, and the reaction
 /// of the mean drag each grain took spread over its fluid neighbours as an acceleration in
-/// `loads` (which the fluid's predictor reads). Returns the DEM's diagnostics.
+/// `loads` (which the fluid's predictor reads). Resolved grains take [`resolved_load_on`]; the
+/// fluid feels them as its boundaries. Returns the DEM's diagnostics.
 pub fn step<const D: usize>(
     dem: &mut Dem<D>,
     fluid: &FluidCore<D>,
@@ -148,6 +195,20 @@ pub fn step<const D: usize>(
     dt: f64,
     loads: &mut Loads<D>,
 ) -> Result<DemReport, DemError> {
+    if parts.fluid.resolved_grains {
+        let external: Vec<Option<ExternalLoad<D>>> = (0..parts.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|a| {
+                if dem.moves(parts, a) {
+                    resolved_load_on(a, parts, pairs, fluid)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        return dem.step(parts, pairs, dt, Some(&external));
+    }
     let fields = FluidFields {
         rho0: &parts.fluid.rho0,
         mu: &parts.fluid.mu,

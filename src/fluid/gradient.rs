@@ -63,7 +63,7 @@ impl<const D: usize> FluidCore<D> {
                 pairs.for_each(a, |b, r_ab, r| {
                     if in_fluid_problem(parts, b) {
                         let pb = p[b] / (rho[b] * rho[b]);
-                        g += pairs.kernel.grad(&r_ab, r) * (parts.mass[b] * (pa + pb));
+                        g += pairs.kernel.grad(&r_ab, r) * (parts.fluid_mass(b) * (pa + pb));
                     }
                 });
                 -g / self.gradient_factor
@@ -92,8 +92,7 @@ pub(crate) fn divergence<const D: usize>(
             }
             let mut s = 0.0;
             pairs.for_each(a, |b, r_ab, r| {
-                let kb = parts.kind[b];
-                if kb == Kind::Fluid || kb.is_boundary() {
+                if parts.kind[b] == Kind::Fluid || parts.bounds_fluid(b) {
                     let g = pairs.kernel.grad(&r_ab, r);
                     let g = match c {
                         Some(c) => c[a] * g,

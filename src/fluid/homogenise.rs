@@ -47,7 +47,7 @@ use super::scheme::PressureScheme;
 use super::spec::FluidSpec;
 use super::{
     FluidCore, FluidError, FluidReport, PositionUpdate, SchemeDetails, StepEnd, in_fluid_problem,
-    kick,
+    kick, mass_sum,
 };
 use crate::kernel::Kernel;
 use crate::models::Loads;
@@ -163,7 +163,6 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
         dt: f64,
     ) -> Result<FluidReport, FluidError> {
         let n = parts.len();
-        let kernel = pairs.kernel;
         if !self.initialised {
             core.add_hydrostatic_pressure(parts);
             self.initialised = true;
@@ -217,16 +216,11 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
                     if parts.kind[a] != Kind::Fluid {
                         return parts.fluid.rho0[a];
                     }
-                    let mut s = parts.mass[a] * kernel.w(0.0);
-                    for &b in pairs.nl.of(a) {
-                        let b = b as usize;
-                        let r = pairs
-                            .domain
-                            .displacement(&predicted[a], &predicted[b])
-                            .norm();
-                        s += parts.mass[b] * kernel.w(r);
-                    }
-                    s
+                    let distance = |b: usize| {
+                        let d = pairs.domain.displacement(&predicted[a], &predicted[b]);
+                        d.norm()
+                    };
+                    mass_sum(parts, pairs, a, distance)
                 })
                 .collect();
             // Density error of the predicted state (module doc): the change over the step plus the

@@ -35,6 +35,7 @@
 mod gradient;
 pub mod homogenise;
 pub mod ppe;
+mod predictor;
 pub mod projection;
 pub mod scheme;
 pub mod shifting;
@@ -45,7 +46,9 @@ pub mod wcsph;
 
 pub(crate) use gradient::divergence;
 pub use scheme::PressureScheme;
-pub use spec::{FluidSpec, GradientKind, SchemeKind, ShiftingVelocity, SolverKind, SourceKind};
+pub use spec::{
+    FluidSpec, GradientKind, GrainCoupling, SchemeKind, ShiftingVelocity, SolverKind, SourceKind,
+};
 
 use crate::kernel::Kernel;
 use crate::models::Loads;
@@ -248,7 +251,7 @@ pub struct FluidCore<const D: usize> {
     /// Lattice factors of the gradient/divergence (∇·r / D) and of the Brookshaw Laplacian: the
     /// operators are divided by them so that on the initial lattice they are exact for linear and
     /// quadratic fields, and the PPE Laplacian matches the divergence of the gradient.
-    gradient_factor: f64,
+    pub(crate) gradient_factor: f64,
     laplacian_factor: f64,
     threshold: f64,
     /// Velocity above which the run stops [m/s].
@@ -276,7 +279,10 @@ impl<const D: usize> FluidCore<D> {
     ) -> Self {
         let g = &setup.gravity;
         let gravity = Vector::<D>::from_fn(|k, _| g[k]);
-        parts.fluid = FluidColumns::default();
+        parts.fluid = FluidColumns {
+            resolved_grains: spec.grains == GrainCoupling::Resolved,
+            ..FluidColumns::default()
+        };
         Self::fill_columns(setup, parts);
         let threshold = spec
             .free_surface_threshold
@@ -317,25 +323,31 @@ impl<const D: usize> FluidCore<D> {
     }
 
     /// Summation density of the fluid particles normalised by the lattice sum (so the initial
-    /// lattice has ρ = ρ0 exactly); ρ0 for the others.
+    /// lattice has ρ = ρ0 exactly), boundaries counted with [`density_mass`]; ρ0 for the others.
     fn summation_density(&self, parts: &mut Particles<D>, pairs: &Pairs<D>) {
-        let sum = pairs.density_sum(&parts.mass);
-        for (a, s) in sum.into_iter().enumerate() {
-            parts.rho[a] = if parts.kind[a] == Kind::Fluid {
-                s / self.lattice_sum
-            } else {
-                parts.fluid.rho0[a]
-            };
-        }
+        let rho: Vec<f64> = (0..parts.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|a| {
+                if parts.kind[a] != Kind::Fluid {
+                    return parts.fluid.rho0[a];
+                }
+                let distance =
+                    |b: usize| pairs.domain.displacement(&pairs.x[a], &pairs.x[b]).norm();
+                mass_sum(parts, pairs, a, distance) / self.lattice_sum
+            })
+            .collect();
+        parts.rho = rho;
     }
 
     /// Particle volumes from the rest density, V = m/ρ0: the flow is incompressible, and the
     /// summation density of a particle near the free surface is low only because its support is
     /// cut. Using it would inflate the surface particles' weights and depress the pressure one row
     /// below.
+    /// A resolved grain's is the d^D cell it stands for ([`Particles::fluid_mass`]).
     fn rest_volumes(&self, parts: &Particles<D>) -> Vec<f64> {
         (0..parts.len())
-            .map(|a| parts.mass[a] / parts.fluid.rho0[a])
+            .map(|a| parts.fluid_mass(a) / parts.fluid.rho0[a])
             .collect()
     }
 
@@ -388,71 +400,6 @@ impl<const D: usize> FluidCore<D> {
         )
     }
 
-    /// Predictor: u* = u + Δt (ν∇²u + Π + g), Morris et al. (1997) eq. 8, with Monaghan's (1992)
-    /// artificial viscosity Π when enabled; walls are at rest (no-slip, [`Fluid::wall_velocity`])
-    /// for viscosity. Boundary entries hold Δt g (plus a driven boundary's velocity): in the
-    /// projection's ∇·u* the walls move with the fluid's gravity step, because their PPE rows
-    /// impose ∂p/∂n = ρ0 g·n, which already balances gravity at the wall.
-    fn predictor(
-        &self,
-        parts: &Particles<D>,
-        pairs: &Pairs<D>,
-        loads: &Loads<D>,
-        wall_accel: &[Vector<D>],
-        dt: f64,
-    ) -> Vec<Vector<D>> {
-        let kernel = pairs.kernel;
-        let av = self.artificial_viscosity;
-        let wall_u = self.wall_velocity(parts, pairs);
-        (0..parts.len())
-            .into_par_iter()
-            .with_min_len(512)
-            .map(|a| {
-                if parts.kind[a] != Kind::Fluid {
-                    return match parts.kind[a] {
-                        // A driven boundary carries its motion into ∇·u*.
-                        Kind::Driven => parts.v[a] + wall_accel[a] * dt,
-                        kind if kind.is_boundary() => wall_accel[a] * dt,
-                        _ => Vector::<D>::zeros(),
-                    };
-                }
-                let mut visc = Vector::<D>::zeros();
-                pairs.for_each(a, |b, r_ab, r| {
-                    let kb = parts.kind[b];
-                    if r == 0.0 || !(kb == Kind::Fluid || kb.is_boundary()) {
-                        return;
-                    }
-                    let (mu_b, vb) = if kb == Kind::Fluid {
-                        (parts.fluid.mu[b], parts.v[b])
-                    } else {
-                        (parts.fluid.mu[a], wall_u[b])
-                    };
-                    let c = parts.mass[b] * (parts.fluid.mu[a] + mu_b)
-                        / (parts.fluid.rho0[a] * parts.fluid.rho0[b])
-                        * kernel.laplacian_factor(r)
-                        / self.laplacian_factor;
-                    let u_ab = parts.v[a] - vb;
-                    visc += u_ab * c;
-                    // Artificial viscosity (Monaghan 1992, eq. 4.2), only between approaching pairs.
-                    let approach = u_ab.dot(&r_ab);
-                    if av > 0.0 && approach < 0.0 {
-                        let h = kernel.h();
-                        let rho_bar = 0.5 * (parts.fluid.rho0[a] + parts.fluid.rho0[b]);
-                        let pi_ab = -av * self.velocity_scale * h * approach
-                            / (rho_bar * (r * r + 0.01 * h * h));
-                        visc -= kernel.grad(&r_ab, r) * (parts.mass[b] * pi_ab);
-                    }
-                });
-                let load = loads
-                    .acceleration
-                    .get(a)
-                    .copied()
-                    .unwrap_or(Vector::<D>::zeros());
-                parts.v[a] + (visc + self.gravity + load) * dt
-            })
-            .collect()
-    }
-
     /// Adds to the fluid pressures the hydrostatic pressure ρ0 |g| d at the depth d below the top
     /// of each particle's body: the start of the explicit schemes, which would otherwise let still
     /// water fall until its compression builds the pressure up.
@@ -500,7 +447,7 @@ impl<const D: usize> FluidCore<D> {
             .with_min_len(512)
             .map(|a| {
                 if parts.kind[a] == Kind::Fluid {
-                    self.wall_contact(parts, pairs, a, end.velocity[a])
+                    self.wall_contact(parts, pairs, a, end.velocity[a], dt)
                 } else {
                     parts.v[a]
                 }
@@ -593,7 +540,37 @@ pub(crate) fn kick<const D: usize>(
         .collect()
 }
 
-/// Fluid particles and the boundaries (walls, solids) that bound them.
+/// Fluid particles and the boundaries (walls, solids, driven bodies, resolved grains) that bound
+/// them.
 pub(crate) fn in_fluid_problem<const D: usize>(parts: &Particles<D>, b: usize) -> bool {
-    parts.kind[b] == Kind::Fluid || parts.kind[b].is_boundary()
+    parts.kind[b] == Kind::Fluid || parts.bounds_fluid(b)
+}
+
+/// Σ_b m_b W(r_ab) over fluid particle `a` and its neighbours, boundaries counted with
+/// [`density_mass`], the distances from `distance(b)` (the pairs' positions, or predicted ones).
+pub(crate) fn mass_sum<const D: usize>(
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    a: usize,
+    distance: impl Fn(usize) -> f64,
+) -> f64 {
+    let kernel = pairs.kernel;
+    let mut s = parts.mass[a] * kernel.w(0.0);
+    for &b in pairs.nl.of(a) {
+        let b = b as usize;
+        s += density_mass(parts, a, b) * kernel.w(distance(b));
+    }
+    s
+}
+
+/// The mass neighbour `b` brings to fluid particle `a`'s summation density: a fluid particle
+/// its own; a boundary the mass of `a`'s fluid in the volume it stands for, (ρ0_a/ρ0_b) m_b
+/// (Adami, Hu & Adams 2012: a wall takes the density of the fluid it bounds, so that a steel
+/// plate under molten flux does not read as compressed flux); anything else its own mass.
+pub(crate) fn density_mass<const D: usize>(parts: &Particles<D>, a: usize, b: usize) -> f64 {
+    if parts.bounds_fluid(b) {
+        parts.fluid.rho0[a] / parts.fluid.rho0[b] * parts.fluid_mass(b)
+    } else {
+        parts.mass[b]
+    }
 }

@@ -113,7 +113,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             } else {
                 Role::Unknown(0)
             }
-        } else if kind.is_boundary() {
+        } else if parts.bounds_fluid(a) {
             // Walls beyond the kernel support of every fluid particle play no part: making them
             // Dirichlet would impose p = 0 inside the wall, below a deep hydrostatic pressure.
             let wet = inp
@@ -181,6 +181,12 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             let own_ghost = ghost(a, a, Vector::<D>::zeros());
             let mut diag = 2.0 * own_ghost;
             let mut wall_rhs = 0.0;
+            // A wall row extends the fluid's hydrostatic field, ρ0 of the fluid it bounds.
+            let rho_extension = if parts.kind[a] == Kind::Fluid {
+                inp.rho0[a]
+            } else {
+                super::walls::bounded_fluid_density(parts, inp.pairs, a)
+            };
             // Known pressures moved to the right-hand side: Dirichlet neighbours at P_b, and the
             // ghosts at 2 P_s − p_b, P_s the surface pressure of the row's plane.
             let p_plane = plane_pressure(a);
@@ -208,7 +214,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
                     known += (k_ab - g_ab) * dirichlet(b);
                 }
                 known += 2.0 * g_ab * p_plane;
-                wall_rhs += k_ab * inp.rho0[a] * inp.wall_acceleration[a].dot(&r_ab);
+                wall_rhs += k_ab * rho_extension * inp.wall_acceleration[a].dot(&r_ab);
             });
             entries.push((ia, diag));
             let entries = crate::linalg::merge_row(entries);

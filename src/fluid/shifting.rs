@@ -45,8 +45,7 @@ pub fn displacements<const D: usize>(
             }
             let mut grad_c = Vector::<D>::zeros();
             pairs.for_each(a, |b, r_ab, r| {
-                let kind = parts.kind[b];
-                if kind == Kind::Fluid || kind.is_boundary() {
+                if parts.kind[b] == Kind::Fluid || parts.bounds_fluid(b) {
                     let ratio = k.w(r) / w_dx;
                     grad_c += k.grad(&r_ab, r) * (volume[b] * (1.0 + R * ratio.powi(N)));
                 }

@@ -74,6 +74,19 @@ pub enum ShiftingVelocity {
     Max,
 }
 
+/// How the fluid meets grains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GrainCoupling {
+    /// Grains smaller than the spacing: the fluid does not see their volume; they feel buoyancy
+    /// and drag, the fluid the drag's reaction ([`crate::coupling::grain_fluid`]).
+    #[default]
+    Unresolved,
+    /// Grains about the spacing (d ≈ Δx): moving boundary particles of the fluid, each standing
+    /// for a d^D cell, with PPE rows like walls and the fluid's pressure force on them.
+    Resolved,
+}
+
 fn default_tolerance() -> f64 {
     1e-8
 }
@@ -165,6 +178,9 @@ pub struct FluidSpec {
     /// Stop the run when a fluid speed exceeds this [m/s] (default 20 × the reference speed).
     #[serde(default)]
     pub velocity_bound: Option<f64>,
+    /// How grains meet the fluid: `unresolved` (default) or `resolved`.
+    #[serde(default)]
+    pub grains: GrainCoupling,
 }
 
 impl FluidSpec {

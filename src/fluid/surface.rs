@@ -42,8 +42,7 @@ pub fn detect<const D: usize>(
             let mut colour = Vector::<D>::zeros();
             let mut count = 0;
             pairs.for_each(a, |b, r_ab, r| {
-                let kind = parts.kind[b];
-                if kind == Kind::Fluid || kind.is_boundary() {
+                if parts.kind[b] == Kind::Fluid || parts.bounds_fluid(b) {
                     div_r -= volume[b] * r * pairs.kernel.dw_dr(r);
                     colour += pairs.kernel.grad(&r_ab, r) * volume[b];
                     count += 1;
@@ -85,8 +84,7 @@ pub fn normals<const D: usize>(
             let mut g = Vector::<D>::zeros();
             if wanted[a] {
                 pairs.for_each(a, |b, r_ab, r| {
-                    let kind = parts.kind[b];
-                    if kind == Kind::Fluid || kind.is_boundary() {
+                    if parts.kind[b] == Kind::Fluid || parts.bounds_fluid(b) {
                         g += kernel.grad(&r_ab, r) * volume[b];
                     }
                 });
@@ -122,7 +120,7 @@ pub fn normals<const D: usize>(
             // wall. A surface facing the wall's own normal (a film on a floor) is left as it is.
             let mut toward_wall = Vector::<D>::zeros();
             pairs.for_each(a, |b, r_ab, r| {
-                if parts.kind[b].is_boundary() {
+                if parts.bounds_fluid(b) {
                     toward_wall += kernel.grad(&r_ab, r) * volume[b];
                 }
             });

@@ -7,6 +7,55 @@ use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use rayon::prelude::*;
 
+/// The velocity moving boundary `a` has for the fluid's viscosity and wall contact over a step
+/// of length `dt`: a driven body's own; a resolved grain's mean over the step,
+/// (x_end − x_start)/Δt (the DEM has moved it by then, and `pairs` hold the start). A grain's
+/// end-of-step velocity rings with its contacts' oscillation, far faster than the fluid step.
+/// (For the pressure a grain is at rest: [`crate::coupling::grain_fluid`].)
+pub(crate) fn boundary_velocity<const D: usize>(
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    a: usize,
+    dt: f64,
+) -> Vector<D> {
+    if parts.kind[a] == Kind::Grain {
+        pairs.domain.displacement(&parts.x[a], &pairs.x[a]) / dt
+    } else {
+        parts.v[a]
+    }
+}
+
+/// The rest density of the fluid around boundary particle `a`: its fluid neighbours' ρ0 (their
+/// Shepard mean where they differ), or `a`'s own without any. The hydrostatic extension into a
+/// wall is the fluid's, ρ0_fluid a_w·r, whatever the wall is made of: with the wall's own density
+/// a cluster of grains of 1.27 ρ_w held in water stirred it at 0.2 m/s² while frozen in place.
+pub(crate) fn bounded_fluid_density<const D: usize>(
+    parts: &Particles<D>,
+    pairs: &Pairs<D>,
+    a: usize,
+) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    let (mut first, mut uniform) = (None, true);
+    pairs.for_each(a, |b, _, r| {
+        if parts.kind[b] == Kind::Fluid {
+            let rho = parts.fluid.rho0[b];
+            match first {
+                None => first = Some(rho),
+                Some(f) if f != rho => uniform = false,
+                _ => {}
+            }
+            let w = pairs.kernel.w(r);
+            num += w * rho;
+            den += w;
+        }
+    });
+    match first {
+        None => parts.fluid.rho0[a],
+        Some(rho) if uniform => rho,
+        Some(_) => num / den,
+    }
+}
+
 impl<const D: usize> FluidCore<D> {
     /// Velocities the wall particles take in the viscous term: u_w = 2 u_wall − ũ_w with ũ_w the
     /// Shepard average Σ_f u_f W_wf / Σ_f W_wf of the fluid around them (Adami, Hu & Adams 2012,
@@ -15,13 +64,18 @@ impl<const D: usize> FluidCore<D> {
     /// velocity plus its apparent surface velocity. With u_w = 0 the no-slip plane sat on the first
     /// layer, the channel was a spacing wider than its walls, and Poiseuille flow started up 7 %
     /// too fast.
-    pub(super) fn wall_velocity(&self, parts: &Particles<D>, pairs: &Pairs<D>) -> Vec<Vector<D>> {
+    pub(super) fn wall_velocity(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        dt: f64,
+    ) -> Vec<Vector<D>> {
         let kernel = pairs.kernel;
         (0..parts.len())
             .into_par_iter()
             .with_min_len(512)
             .map(|a| {
-                if !parts.kind[a].is_boundary() {
+                if !parts.bounds_fluid(a) {
                     return Vector::<D>::zeros();
                 }
                 let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
@@ -33,8 +87,9 @@ impl<const D: usize> FluidCore<D> {
                     }
                 });
                 let shepard = if den > 0.0 { sum / den } else { sum };
-                let u_wall = if parts.kind[a] == Kind::Driven {
-                    parts.v[a] + self.surface_velocity[parts.body[a] as usize]
+                let u_wall = if parts.moving_boundary(a) {
+                    boundary_velocity(parts, pairs, a, dt)
+                        + self.surface_velocity[parts.body[a] as usize]
                 } else {
                     Vector::<D>::zeros()
                 };
@@ -68,7 +123,7 @@ impl<const D: usize> FluidCore<D> {
             .into_par_iter()
             .with_min_len(512)
             .map(|a| {
-                if !parts.kind[a].is_boundary() {
+                if !parts.bounds_fluid(a) {
                     return self.gravity;
                 }
                 let (mut sum, mut den) = (Vector::<D>::zeros(), 0.0);
@@ -108,7 +163,7 @@ impl<const D: usize> FluidCore<D> {
         let wall: Vec<(usize, f64)> = (0..parts.len())
             .into_par_iter()
             .with_min_len(512)
-            .filter(|&a| parts.kind[a].is_boundary())
+            .filter(|&a| parts.bounds_fluid(a))
             .map(|a| {
                 let (mut num, mut den) = (0.0, 0.0);
                 pairs.for_each(a, |b, r_ab, r| {
@@ -139,16 +194,17 @@ impl<const D: usize> FluidCore<D> {
         pairs: &Pairs<D>,
         a: usize,
         v: Vector<D>,
+        dt: f64,
     ) -> Vector<D> {
         let r0 = 0.75 * self.dx;
         let mut n = Vector::<D>::zeros();
         // The wall's velocity there, weighted like the normal (0 but for driven bodies).
         let (mut v_wall, mut weight) = (Vector::<D>::zeros(), 0.0);
         pairs.for_each(a, |b, r_ab, r| {
-            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
+            if parts.bounds_fluid(b) && r < r0 && r > 0.0 {
                 n += r_ab / r * (r0 - r);
-                if parts.kind[b] == Kind::Driven {
-                    v_wall += parts.v[b] * (r0 - r);
+                if parts.moving_boundary(b) {
+                    v_wall += boundary_velocity(parts, pairs, b, dt) * (r0 - r);
                 }
                 weight += r0 - r;
             }
@@ -166,7 +222,7 @@ impl<const D: usize> FluidCore<D> {
         // particle pulled into the far wall of a dam break slid through it along the floor's
         // diagonal). So no motion toward any wall particle within r0 either.
         pairs.for_each(a, |b, r_ab, r| {
-            if parts.kind[b].is_boundary() && r < r0 && r > 0.0 {
+            if parts.bounds_fluid(b) && r < r0 && r > 0.0 {
                 let e = r_ab / r;
                 let toward = (v - v_wall).dot(&e);
                 if toward < 0.0 {

@@ -19,7 +19,7 @@
 
 use super::scheme::PressureScheme;
 use super::spec::FluidSpec;
-use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, kick};
+use super::{FluidCore, FluidError, FluidReport, PositionUpdate, StepEnd, in_fluid_problem, kick};
 use crate::models::Loads;
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
@@ -166,7 +166,7 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
         core.extrapolate_wall_pressure(parts, pairs, &wall_accel, &mut p, true);
         let rho: Vec<f64> = (0..n)
             .map(|a| {
-                if parts.kind[a].is_boundary() {
+                if parts.bounds_fluid(a) {
                     self.tait_density(parts.fluid.rho0[a], p[a])
                 } else {
                     parts.rho[a]
@@ -192,14 +192,17 @@ impl<const D: usize> PressureScheme<D> for Wcsph {
                 let (mut continuity, mut diffusion) = (0.0, 0.0);
                 pairs.for_each(a, |b, r_ab, r| {
                     let kb = parts.kind[b];
-                    if kb == Kind::Fluid || kb.is_boundary() {
-                        let vb = match kb {
-                            Kind::Fluid => velocity[b],
-                            // A driven boundary's motion compresses or expands the fluid.
-                            Kind::Driven => parts.v[b],
-                            _ => Vector::<D>::zeros(),
+                    if in_fluid_problem(parts, b) {
+                        let vb = if kb == Kind::Fluid {
+                            velocity[b]
+                        } else if kb == Kind::Driven {
+                            // A driven boundary compresses or expands the fluid (a resolved
+                            // grain is at rest for the pressure, [`crate::coupling::grain_fluid`]).
+                            parts.v[b]
+                        } else {
+                            Vector::<D>::zeros()
                         };
-                        let v_b = parts.mass[b] / rho[b];
+                        let v_b = parts.fluid_mass(b) / rho[b];
                         continuity += v_b * (velocity[a] - vb).dot(&kernel.grad(&r_ab, r));
                         if kb == Kind::Fluid && r > 0.0 {
                             let hydrostatic = parts.fluid.rho0[a] * core.gravity.dot(&r_ab) / c0_sq;

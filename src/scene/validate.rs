@@ -376,11 +376,15 @@ impl Scene {
                     ));
                 }
             }
-            if self.fluid.is_some() && self.dim != 3 {
+            let unresolved = self
+                .fluid
+                .as_ref()
+                .is_some_and(|f| f.grains == crate::fluid::GrainCoupling::Unresolved);
+            if unresolved && self.dim != 3 {
                 return Err(SceneError::invalid(
                     "dem",
                     "2-D",
-                    "the grain–fluid coupling (Stokes drag of spheres) is a 3-D model; a 2-D scene cannot have both [dem] and [fluid]",
+                    "the unresolved grain–fluid coupling (Stokes drag of spheres) is a 3-D model; a 2-D scene has both [dem] and [fluid] only with fluid.grains = \"resolved\"",
                 ));
             }
             if self.thermal.is_some() && self.dim != 3 {

@@ -103,7 +103,9 @@ impl<const D: usize> Simulation<D> {
                 "the particle columns do not fit the scene".into(),
             ));
         }
+        let resolved_grains = mine.fluid.resolved_grains;
         self.particles = parts;
+        self.particles.fluid.resolved_grains = resolved_grains;
         if let Some(fluid) = self.fluid.as_mut() {
             fluid.scheme.read_state(&mut r)?;
         }
