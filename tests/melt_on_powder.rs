@@ -13,11 +13,11 @@ use isph::particles::Kind;
 use isph::scene::Scene;
 use isph::sim::Simulation;
 
-/// Depth of each melt particle below the highest grain within one diameter of it sideways
-/// (periodic along y with period `ly`), in diameters `d`; the largest over the melt. Positive
+/// Depth of each melt particle below the highest grain within one diameter of it sideways (x, y
+/// wrapped where `periods` gives a period), in diameters `d`; the largest over the melt. Positive
 /// when some melt particle is inside the bed, whatever the bed's top does (a cubic lattice bed
 /// compacts under the load).
-fn local_penetration(sim: &Simulation<3>, d: f64, ly: f64) -> f64 {
+fn local_penetration(sim: &Simulation<3>, d: f64, periods: [Option<f64>; 2]) -> f64 {
     let p = &sim.particles;
     let grains: Vec<usize> = (0..p.len()).filter(|&a| p.kind[a] == Kind::Grain).collect();
     let mut worst = f64::NEG_INFINITY;
@@ -25,10 +25,15 @@ fn local_penetration(sim: &Simulation<3>, d: f64, ly: f64) -> f64 {
         let top = grains
             .iter()
             .filter(|&&g| {
-                let dx = p.x[a][0] - p.x[g][0];
-                let mut dy = p.x[a][1] - p.x[g][1];
-                dy -= ly * (dy / ly).round();
-                dx * dx + dy * dy < d * d
+                let mut r2 = 0.0;
+                for (k, period) in periods.iter().enumerate() {
+                    let mut s = p.x[a][k] - p.x[g][k];
+                    if let Some(l) = period {
+                        s -= l * (s / l).round();
+                    }
+                    r2 += s * s;
+                }
+                r2 < d * d
             })
             .map(|&g| p.x[g][2])
             .fold(f64::NEG_INFINITY, f64::max);
@@ -50,7 +55,7 @@ fn molten_flux_pools_on_a_powder_bed() {
         &["time.t_end=0.25".to_string()],
     )
     .unwrap();
-    let (d, ly) = (0.0005, 0.004);
+    let d = 0.0005;
     let mut sim = Simulation::<3>::new(scene).unwrap();
     let mut worst = f64::NEG_INFINITY;
     for k in 1..=5 {
@@ -58,7 +63,7 @@ fn molten_flux_pools_on_a_powder_bed() {
         while sim.t < t * (1.0 - 1e-12) {
             sim.step_once().unwrap();
         }
-        let pen = local_penetration(&sim, d, ly);
+        let pen = local_penetration(&sim, d, [None, Some(0.004)]);
         let p = &sim.particles;
         let top = (0..p.len())
             .filter(|&a| p.kind[a] == Kind::Grain)
@@ -267,3 +272,106 @@ fn a_floating_lid_weighs_on_the_floor_through_the_water() {
     );
     assert!((floor / total - 1.0).abs() < 0.02);
 }
+
+/// Flux melting in place on its own powder, the flux-melting paper's first moment: the top 6 mm
+/// of an 8 × 8 × 12 block of grains (d = Δx = 1 mm, periodic across, on a 3-layer floor) is heated
+/// past its melting point in the first step; the 6 mm below is not. With its sphere mass the melt
+/// starts at 0.52 ρ0 on the powder's lattice and compacts; it must come to rest on the powder
+/// (no melt particle deeper than 1 d below the highest grain beside it, at every frame) and be
+/// still at the end (v_max ≤ 1e-3 √(g H), the projection's still-water aim, H the melt's depth
+/// N m/(ρ0 A)). Measured with `grains = "unresolved"`: the melt is on the floor by 0.1 s and the
+/// powder floats on it.
+#[test]
+fn flux_melted_in_place_rests_on_its_unmelted_powder() {
+    let scene = Scene::parse(MELT_ON_OWN_POWDER, "melt on own powder", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<3>::new(scene).unwrap();
+    let (d, l) = (0.001, 0.008);
+    let mut worst = f64::NEG_INFINITY;
+    for k in 1..=8 {
+        let t = 0.05 * k as f64;
+        while sim.t < t * (1.0 - 1e-12) {
+            sim.step_once().unwrap();
+        }
+        worst = worst.max(local_penetration(&sim, d, [Some(l), Some(l)]));
+    }
+    let p = &sim.particles;
+    let melt: Vec<usize> = (0..p.len()).filter(|&a| p.kind[a] == Kind::Fluid).collect();
+    assert_eq!(
+        melt.len(),
+        384,
+        "the heated half melts, the rest stays powder"
+    );
+    let depth = melt.iter().map(|&a| p.mass[a]).sum::<f64>() / (3000.0 * l * l);
+    let v_max = melt.iter().map(|&a| p.v[a].norm()).fold(0.0, f64::max);
+    let bound = 1e-3 * (9.81 * depth).sqrt();
+    println!(
+        "melt on its own powder: deepest melt particle {worst:+.2} d below the local bed top; at t = {:.2} s v_max {v_max:.2e} m/s (bound {bound:.2e})",
+        sim.t
+    );
+    assert!(worst < 1.0, "the melt ran {worst:.2} d into the powder");
+    assert!(v_max < bound, "{v_max}");
+}
+
+/// The scene of [`flux_melted_in_place_rests_on_its_unmelted_powder`]: the melted block of
+/// `tests/phase_rules.rs` on 6 mm of the same grains, unheated and nearly insulating.
+const MELT_ON_OWN_POWDER: &str = r#"
+dim = 3
+dx = 0.001
+gravity = [0.0, 0.0, -9.81]
+[domain]
+min = [0.0, 0.0, -0.004]
+max = [0.008, 0.008, 0.02]
+periodic = [true, true, false]
+[time]
+t_end = 0.4
+dt = 5e-4
+output_interval = 0.05
+[[materials]]
+name = "flux"
+density = 3000.0
+viscosity = 0.05
+[[materials]]
+name = "floor"
+density = 3000.0
+[[bodies]]
+name = "melt"
+kind = "grain"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0, 0.006], max = [0.008, 0.008, 0.012] }
+[[bodies]]
+name = "powder"
+kind = "grain"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.008, 0.008, 0.006] }
+[[bodies]]
+name = "floor"
+kind = "wall"
+material = "floor"
+shape = { type = "box", min = [0.0, 0.0, -0.003], max = [0.008, 0.008, 0.0] }
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+grains = "resolved"
+[dem]
+[[dem.materials]]
+material = "flux"
+diameter = 0.001
+stiffness = 1000.0
+restitution = 0.5
+friction = 0.3
+[thermal]
+[[thermal.materials]]
+material = "flux"
+conductivity = 1.0e-6
+specific_heat = 1.0
+melting_point = 310.0
+latent_heat = 1.0
+[[thermal.bodies]]
+body = "melt"
+initial = 300.0
+power = 1e8
+[[thermal.bodies]]
+body = "powder"
+initial = 300.0
+"#;
