@@ -157,8 +157,9 @@ impl<const D: usize> Particles<D> {
         self.kind[a].is_boundary() || self.is_resolved_grain(a)
     }
 
-    /// Particle `a` is a fluid boundary that moves: a driven body or a resolved grain. Its velocity
-    /// enters the fluid's ∇·u*, viscosity and wall contact.
+    /// Particle `a` is a fluid boundary that moves: a driven body (its velocity enters the fluid's
+    /// ∇·u*, viscosity and wall contact) or a resolved grain (viscosity and wall contact only: for
+    /// the pressure it is at rest, [`crate::coupling::grain_fluid`]).
     #[inline]
     pub fn moving_boundary(&self, a: usize) -> bool {
         self.kind[a] == Kind::Driven || self.is_resolved_grain(a)

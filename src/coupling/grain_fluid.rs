@@ -27,7 +27,8 @@
 //!
 //! **Resolved grains** (`fluid.grains = "resolved"`, for d ≈ Δx, welding_scenes.md G8): the fluid
 //! sees each grain as a moving boundary particle standing for a d^D cell (PPE rows like a wall's,
-//! its velocity in ∇·u*, viscosity and wall contact, [`crate::particles::Particles::bounds_fluid`]),
+//! its mean velocity over the step in the viscous term and wall contact,
+//! [`crate::particles::Particles::bounds_fluid`]),
 //! and the grain feels the pressure on its wetted side in the pairwise symmetric form
 //! F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f (Monaghan 1992, eq. 3.3, in volumes; f the lattice
 //! gradient factor, so a grain in a linear pressure field feels −V_g ∇p), from the pressures of the
