@@ -50,6 +50,41 @@ fn ppe_balances_gravity_on_still_water_in_3d() {
     assert!(a < 1e-3, "{a} m/s² at {x:?}");
 }
 
+/// The 2-D tank with its walls of steel (7800 kg/m³) instead of water: a wall bounds the fluid
+/// with the fluid's density (its hydrostatic extension, its share of the summation density), so
+/// the first step must balance gravity as in the water tank (1e-3 m/s², above) and the water stay
+/// still to 0.5 s (v_max ≤ 1e-3 √(gH), the still-water aim). With the wall's own density the
+/// step's pressure pushed the water off the walls: the run blew up at t = 5.9 ms.
+#[test]
+fn ppe_holds_still_water_in_a_tank_of_another_material() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/tank_2d.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let water_walls = "name = \"tank\"\nkind = \"wall\"\nmaterial = \"water\"";
+    assert!(text.contains(water_walls));
+    let text = text.replace(
+        water_walls,
+        "name = \"tank\"\nkind = \"wall\"\nmaterial = \"steel\"",
+    ) + "\n[[materials]]\nname = \"steel\"\ndensity = 7800.0\n";
+    let steel = Scene::parse(&text, "steel tank", &["time.t_end=0.5".to_string()]).unwrap();
+    steel.validate().unwrap();
+    let mut sim = Simulation::<2>::new(steel).unwrap();
+    let (a, x) = first_step_acceleration(&mut sim);
+    while sim.t < 0.5 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+    }
+    let p = &sim.particles;
+    let v_max = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.v[i].norm())
+        .fold(0.0, f64::max);
+    let bound = 1e-3 * (9.81f64 * 0.4).sqrt();
+    println!(
+        "steel tank: first step |−∇p/ρ0 + g| = {a:.3e} m/s² at {x:?}; v_max at 0.5 s {v_max:.2e} m/s (bound {bound:.2e})"
+    );
+    assert!(a < 1e-3, "{a} m/s² at {x:?}");
+    assert!(v_max < bound, "{v_max}");
+}
+
 /// The 2-D tank halved (0.25 m × 0.2 m of water, 1000 fluid particles at dx = 1 cm) run past the
 /// 2.6 s at which still water used to break up, with `scheme`.
 fn still_tank(scheme: &str, t_end: f64) -> isph::study::still_water::StillWaterRun {

@@ -1,7 +1,7 @@
 //! The fluid's discrete pressure gradients and velocity divergence: the kernel-corrected
 //! difference form (Bonet & Lok 1999) and the symmetric form (Monaghan 1992).
 
-use super::{Correction, FluidCore, in_fluid_problem};
+use super::{Correction, FluidCore, density_mass, in_fluid_problem};
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
 use rayon::prelude::*;
@@ -62,8 +62,16 @@ impl<const D: usize> FluidCore<D> {
                 let mut g = Vector::<D>::zeros();
                 pairs.for_each(a, |b, r_ab, r| {
                     if in_fluid_problem(parts, b) {
-                        let pb = p[b] / (rho[b] * rho[b]);
-                        g += pairs.kernel.grad(&r_ab, r) * (parts.fluid_mass(b) * (pa + pb));
+                        // A boundary stands for a's fluid in its volume: mass (ρ0_a/ρ0_b) m_b and
+                        // density (ρ0_a/ρ0_b) ρ_b, so a wall of another material acts as the fluid.
+                        let scale = parts.fluid.rho0[a] / parts.fluid.rho0[b];
+                        let (m_b, rho_b) = if parts.kind[b] == Kind::Fluid {
+                            (parts.fluid_mass(b), rho[b])
+                        } else {
+                            (density_mass(parts, a, b), scale * rho[b])
+                        };
+                        let pb = p[b] / (rho_b * rho_b);
+                        g += pairs.kernel.grad(&r_ab, r) * (m_b * (pa + pb));
                     }
                 });
                 -g / self.gradient_factor
