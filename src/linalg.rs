@@ -3,8 +3,9 @@
 //! `isph-solvers` crate; and the assembly step both share, rows of (column, value) → CSR.
 
 use crate::particles::Vector;
-pub use isph_solvers::merge_row;
+use isph_solvers::merge_row_in_place;
 use isph_solvers::{Cholesky, LinearSolver, Pcg, Preconditioner};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
 
@@ -143,28 +144,115 @@ impl LinearSolver for AutoSolver {
     }
 }
 
-/// The square CSR matrix of `rows` (each sorted by column, [`merge_row`]); an empty row becomes an
-/// identity row (an unknown pinned to a fixed value).
-pub fn csr_from_rows(rows: Vec<Vec<(usize, f64)>>) -> CsMat<f64> {
-    let m = rows.len();
-    // Sized once: growing two arrays of ~10^5 entries by doubling cost more than filling them.
-    let nnz: usize = rows.iter().map(|r| r.len().max(1)).sum();
-    let mut indptr = Vec::with_capacity(m + 1);
-    let mut indices = Vec::with_capacity(nnz);
-    let mut data = Vec::with_capacity(nnz);
-    indptr.push(0);
-    for (i, entries) in rows.into_iter().enumerate() {
-        if entries.is_empty() {
-            indices.push(i);
-            data.push(1.0);
+/// Rows per parallel task of a [`CsrAssembly`].
+const ASSEMBLY_CHUNK: usize = 256;
+
+/// Reusable storage for assembling a square CSR matrix row by row, in parallel: each chunk's
+/// scratch rows and the matrix arrays are kept between assemblies (a finished matrix is handed
+/// back with [`CsrAssembly::recycle`]), so an assembly every step allocates nothing once grown and
+/// writes into pages already mapped. Building the 3-D tank's PPE (1.2 M entries) from freshly
+/// allocated rows took 10-17 ms of a 40-45 ms assembly, most of it in page faults.
+#[derive(Default)]
+pub struct CsrAssembly {
+    chunks: Vec<RowChunk>,
+    indptr: Vec<usize>,
+    indices: Vec<usize>,
+    data: Vec<f64>,
+}
+
+/// The rows of one parallel task, back to back.
+#[derive(Default)]
+struct RowChunk {
+    entries: Vec<(usize, f64)>,
+    /// End of each row in `entries`.
+    ends: Vec<usize>,
+    /// The value each row's closure returned.
+    values: Vec<f64>,
+}
+
+/// The raw CSR arrays of an assembled square matrix and one value per row (its right-hand side).
+pub struct AssembledRows {
+    pub indptr: Vec<usize>,
+    pub indices: Vec<usize>,
+    pub data: Vec<f64>,
+    pub values: Vec<f64>,
+}
+
+impl CsrAssembly {
+    /// The m × m matrix whose row i is what `row(i, entries)` appends to `entries` (in any order;
+    /// entries of one column are added up, [`merge_row_in_place`]), with the value it returns. A row with no
+    /// entry becomes an identity row (an unknown pinned to a fixed value).
+    pub fn rows<F>(&mut self, m: usize, row: F) -> AssembledRows
+    where
+        F: Fn(usize, &mut Vec<(usize, f64)>) -> f64 + Sync,
+    {
+        let n_chunks = m.div_ceil(ASSEMBLY_CHUNK);
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, RowChunk::default);
         }
-        for (j, v) in entries {
-            indices.push(j);
-            data.push(v);
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                chunk.entries.clear();
+                chunk.ends.clear();
+                chunk.values.clear();
+                for i in c * ASSEMBLY_CHUNK..((c + 1) * ASSEMBLY_CHUNK).min(m) {
+                    let start = chunk.entries.len();
+                    let value = row(i, &mut chunk.entries);
+                    let kept = merge_row_in_place(&mut chunk.entries[start..]);
+                    chunk.entries.truncate(start + kept);
+                    if kept == 0 {
+                        chunk.entries.push((i, 1.0));
+                    }
+                    chunk.ends.push(chunk.entries.len());
+                    chunk.values.push(value);
+                }
+            });
+        let chunks = &self.chunks[..n_chunks];
+        let nnz: usize = chunks.iter().map(|c| c.entries.len()).sum();
+        let mut indptr = std::mem::take(&mut self.indptr);
+        let mut indices = std::mem::take(&mut self.indices);
+        let mut data = std::mem::take(&mut self.data);
+        indptr.clear();
+        indices.clear();
+        data.clear();
+        indptr.reserve(m + 1);
+        indices.reserve(nnz);
+        data.reserve(nnz);
+        let mut values = Vec::with_capacity(m);
+        indptr.push(0);
+        for chunk in chunks {
+            let base = indices.len();
+            indptr.extend(chunk.ends.iter().map(|e| base + e));
+            indices.extend(chunk.entries.iter().map(|e| e.0));
+            data.extend(chunk.entries.iter().map(|e| e.1));
+            values.extend_from_slice(&chunk.values);
         }
-        indptr.push(indices.len());
+        AssembledRows {
+            indptr,
+            indices,
+            data,
+            values,
+        }
     }
-    CsMat::new((m, m), indptr, indices, data)
+
+    /// Keeps a matrix's arrays for the next assembly.
+    pub fn recycle(&mut self, a: CsMat<f64>) {
+        let (indptr, indices, data) = a.into_raw_storage();
+        self.indptr = indptr;
+        self.indices = indices;
+        self.data = data;
+    }
+}
+
+impl AssembledRows {
+    /// The matrix and the rows' values.
+    pub fn into_matrix(self) -> (CsMat<f64>, Vec<f64>) {
+        let m = self.values.len();
+        let a = CsMat::new((m, m), self.indptr, self.indices, self.data);
+        (a, self.values)
+    }
 }
 
 /// A nested-dissection elimination order of unknowns at `points` whose matrix couples only points
@@ -226,8 +314,8 @@ mod tests {
     /// A banded 1-D Laplacian-like matrix of `n` unknowns with `band` neighbours on each side
     /// (off-diagonals −1, diagonal 2·band + 0.5: strictly diagonally dominant, hence SPD), as CSR.
     fn banded_laplacian(n: usize, band: usize) -> CsMat<f64> {
-        let rows = (0..n).map(|i| {
-            let mut row = vec![(i, 2.0 * band as f64 + 0.5)];
+        let rows = CsrAssembly::default().rows(n, |i, row| {
+            row.push((i, 2.0 * band as f64 + 0.5));
             for k in 1..=band {
                 if i >= k {
                     row.push((i - k, -1.0));
@@ -236,9 +324,9 @@ mod tests {
                     row.push((i + k, -1.0));
                 }
             }
-            merge_row(row)
+            0.0
         });
-        csr_from_rows(rows.collect())
+        rows.into_matrix().0
     }
 
     #[test]
@@ -252,8 +340,7 @@ mod tests {
         let points: Vec<Vector<2>> = (0..side * side)
             .map(|k| Vector::<2>::new((k % side) as f64, (k / side) as f64))
             .collect();
-        let rows = (0..points.len()).map(|i| {
-            let mut row = vec![];
+        let rows = CsrAssembly::default().rows(points.len(), |i, row| {
             let mut diag = 0.5;
             for (j, q) in points.iter().enumerate() {
                 let r = (q - points[i]).norm();
@@ -263,9 +350,9 @@ mod tests {
                 }
             }
             row.push((i, diag));
-            merge_row(row)
+            0.0
         });
-        let a = csr_from_rows(rows.collect());
+        let a = rows.into_matrix().0;
         let b: Vec<f64> = (0..points.len()).map(|i| ((i % 11) as f64) - 5.0).collect();
         let order = nested_dissection(&points, reach);
         let mut seen = vec![false; points.len()];
@@ -331,20 +418,43 @@ mod tests {
     }
 
     #[test]
-    fn rows_become_the_matrix_they_describe() {
-        // [[2, -1, 0], [0, 1, 0] (pinned), [-1, 0, 3]] with a duplicate (2, 0) entry merged.
-        let rows = vec![
-            merge_row(vec![(1, -1.0), (0, 2.0)]),
-            vec![],
-            merge_row(vec![(2, 3.0), (0, -0.5), (0, -0.5)]),
-        ];
-        let a = csr_from_rows(rows);
-        let dense = a.to_dense();
-        let expected = [[2.0, -1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 3.0]];
-        for i in 0..3 {
-            for j in 0..3 {
-                assert_eq!(dense[[i, j]], expected[i][j], "entry ({i}, {j})");
+    fn rows_become_the_matrix_they_describe_and_storage_is_reused() {
+        // Rows of three kinds: [2, -1] out of order, none (an identity row), and [-1, 3] with a
+        // duplicate (i - 2) entry added up; 600 rows span three parallel chunks.
+        let m = 600;
+        let row = |i: usize, row: &mut Vec<(usize, f64)>| -> f64 {
+            match i % 3 {
+                0 => row.extend([(i + 1, -1.0), (i, 2.0)]),
+                1 => {}
+                _ => row.extend([(i, 3.0), (i - 2, -0.5), (i - 2, -0.5)]),
             }
+            i as f64
+        };
+        let mut assembly = CsrAssembly::default();
+        let mut first_indices = std::ptr::null();
+        for round in 0..2 {
+            let (a, values) = assembly.rows(m, row).into_matrix();
+            let dense = a.to_dense();
+            for i in 0..m {
+                assert_eq!(values[i], i as f64, "value of row {i}");
+                for j in 0..m {
+                    let expected = match (i % 3, j as isize - i as isize) {
+                        (0, 0) => 2.0,
+                        (0, 1) => -1.0,
+                        (1, 0) => 1.0,
+                        (2, 0) => 3.0,
+                        (2, -2) => -1.0,
+                        _ => 0.0,
+                    };
+                    assert_eq!(dense[[i, j]], expected, "round {round}, entry ({i}, {j})");
+                }
+            }
+            if round == 0 {
+                first_indices = a.indices().as_ptr();
+            } else {
+                assert_eq!(a.indices().as_ptr(), first_indices, "storage not reused");
+            }
+            assembly.recycle(a);
         }
     }
 }

@@ -26,7 +26,7 @@ pub use amg::Amg;
 pub use cholesky::Cholesky;
 pub use ic0::Ic0;
 pub use pcg::{AMG_STRENGTH, AMG_SWEEPS, Pcg, Preconditioner};
-pub use vecops::{dot, merge_row, norm, spmv};
+pub use vecops::{dot, merge_row, merge_row_in_place, norm, spmv};
 
 use sprs::CsMat;
 

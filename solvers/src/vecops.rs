@@ -72,6 +72,13 @@ pub fn zip_apply(y: &mut [f64], x: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
 /// ghost of the same particle, the contributions of one aggregate to a prolongator row).
 /// In place: no second row is allocated (the PPE merges one row per unknown every step).
 pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
+    let kept = merge_row_in_place(&mut entries);
+    entries.truncate(kept);
+    entries
+}
+
+/// [`merge_row`] on a slice: the merged row is the first `k` entries, `k` returned.
+pub fn merge_row_in_place(entries: &mut [(usize, f64)]) -> usize {
     entries.sort_unstable_by_key(|e| e.0);
     let mut kept = 0;
     for k in 0..entries.len() {
@@ -83,6 +90,5 @@ pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
             kept += 1;
         }
     }
-    entries.truncate(kept);
-    entries
+    kept
 }

@@ -27,9 +27,9 @@
 //! makes the matrix singular; its highest particle is pinned to p = 0, which fixes the free constant.
 
 use super::surface::ghost_offset;
+use crate::linalg::{AssembledRows, CsrAssembly};
 use crate::operators::Pairs;
 use crate::particles::{Kind, Particles, Vector};
-use rayon::prelude::*;
 use sprs::CsMat;
 
 /// The assembled system and what it maps to.
@@ -97,8 +97,9 @@ pub struct PpeInput<'a, const D: usize> {
     pub lattice_sum: f64,
 }
 
-/// Assembles the PPE.
-pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
+/// Assembles the PPE into `assembly`'s storage (hand the matrix back with
+/// [`crate::linalg::CsrAssembly::recycle`] after the solve).
+pub fn assemble<const D: usize>(inp: &PpeInput<D>, assembly: &mut CsrAssembly) -> PpeSystem {
     let parts = inp.parts;
     let n = parts.len();
     let kernel = inp.pairs.kernel;
@@ -173,101 +174,90 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>) -> PpeSystem {
             None => 0.0,
         }
     };
-    let rows: Vec<(Vec<(usize, f64)>, f64)> = particle_of
-        .par_iter()
-        .with_min_len(256)
-        .map(|&a| {
-            let Role::Unknown(ia) = role[a] else {
-                return (vec![], 0.0);
+    let mut rows = assembly.rows(particle_of.len(), |ia, entries| {
+        let a = particle_of[ia];
+        // The particle's own ghost, at p = 2 P_s − p_a, enters the diagonal twice.
+        let own_ghost = ghost(a, a, Vector::<D>::zeros());
+        let mut diag = 2.0 * own_ghost;
+        let mut wall_rhs = 0.0;
+        // A wall row extends the fluid's hydrostatic field, ρ0 of the fluid it bounds.
+        let rho_extension = if parts.kind[a] == Kind::Fluid {
+            inp.rho0[a]
+        } else {
+            super::walls::bounded_fluid_density(parts, inp.pairs, a)
+        };
+        // Known pressures moved to the right-hand side: Dirichlet neighbours at P_b, and the
+        // ghosts at 2 P_s − p_b, P_s the surface pressure of the row's plane.
+        let p_plane = plane_pressure(a);
+        let mut known = 2.0 * own_ghost * p_plane;
+        inp.pairs.for_each_term(a, |b, t| {
+            let (r_ab, r) = (t.r_ab, t.r);
+            if role[b] == Role::Outside || r == 0.0 {
+                return;
+            }
+            // K_ab = −2 V_a V_b F_ab (Morris et al. 1997, eq. 10, row scaled by V_a).
+            let k_ab = -2.0 * inp.volume[a] * inp.volume[b] * laplacian(r, t.dw_dr);
+            diag += k_ab;
+            // The air beyond the free surface: the ghost of each fluid particle b reflected
+            // across the local surface plane, at p = −p_b, adds G (p_a + p_b). Between two rows
+            // the weight is the mean of the two reflections (equal when the planes coincide),
+            // so the matrix stays symmetric; it stays diagonally dominant, hence SPD.
+            let mine = ghost(a, b, -r_ab);
+            let g_ab = match role[b] {
+                Role::Unknown(_) => 0.5 * (mine + ghost(b, a, r_ab)),
+                _ => mine,
             };
-            let mut entries: Vec<(usize, f64)> = Vec::with_capacity(inp.pairs.nl.of(a).len() + 1);
-            // The particle's own ghost, at p = 2 P_s − p_a, enters the diagonal twice.
-            let own_ghost = ghost(a, a, Vector::<D>::zeros());
-            let mut diag = 2.0 * own_ghost;
-            let mut wall_rhs = 0.0;
-            // A wall row extends the fluid's hydrostatic field, ρ0 of the fluid it bounds.
-            let rho_extension = if parts.kind[a] == Kind::Fluid {
-                inp.rho0[a]
+            diag += g_ab;
+            if let Role::Unknown(ib) = role[b] {
+                entries.push((ib, g_ab - k_ab));
             } else {
-                super::walls::bounded_fluid_density(parts, inp.pairs, a)
-            };
-            // Known pressures moved to the right-hand side: Dirichlet neighbours at P_b, and the
-            // ghosts at 2 P_s − p_b, P_s the surface pressure of the row's plane.
-            let p_plane = plane_pressure(a);
-            let mut known = 2.0 * own_ghost * p_plane;
-            inp.pairs.for_each_term(a, |b, t| {
-                let (r_ab, r) = (t.r_ab, t.r);
-                if role[b] == Role::Outside || r == 0.0 {
-                    return;
+                known += (k_ab - g_ab) * dirichlet(b);
+            }
+            known += 2.0 * g_ab * p_plane;
+            wall_rhs += k_ab * rho_extension * inp.wall_acceleration[a].dot(&r_ab);
+        });
+        entries.push((ia, diag));
+        if parts.kind[a] == Kind::Fluid {
+            // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Next to a free
+            // surface the summation density is completed by the ghosts of the row's surface
+            // plane (the air side of the support filled as the Laplacian fills it), so a surface
+            // row lifted off the row below reads as expansion and is pulled back, and one pressed
+            // onto it reads as compression. Where no plane stands for the missing air, the cut
+            // support's deficit is not an expansion and only compression counts (the clamp of
+            // PCISPH and IISPH).
+            let rho0 = inp.rho0[a];
+            let deficit = match planes[a] {
+                Some(_) => {
+                    // Σ m_c W over the ghosts of the neighbours and of the particle itself.
+                    let ghost_mass = |c: usize, d: Vector<D>| {
+                        ghost_offset(parts, inp.volume, planes[a], c, d, kernel.support())
+                            .map_or(0.0, |o| parts.mass[c] * kernel.w(o.norm()))
+                    };
+                    let mut ghosts = 0.0;
+                    inp.pairs
+                        .for_each(a, |c, r_ac, _| ghosts += ghost_mass(c, -r_ac));
+                    ghosts += ghost_mass(a, Vector::<D>::zeros());
+                    rho0 - parts.rho[a] - ghosts / inp.lattice_sum
                 }
-                // K_ab = −2 V_a V_b F_ab (Morris et al. 1997, eq. 10, row scaled by V_a).
-                let k_ab = -2.0 * inp.volume[a] * inp.volume[b] * laplacian(r, t.dw_dr);
-                diag += k_ab;
-                // The air beyond the free surface: the ghost of each fluid particle b reflected
-                // across the local surface plane, at p = −p_b, adds G (p_a + p_b). Between two rows
-                // the weight is the mean of the two reflections (equal when the planes coincide),
-                // so the matrix stays symmetric; it stays diagonally dominant, hence SPD.
-                let mine = ghost(a, b, -r_ab);
-                let g_ab = match role[b] {
-                    Role::Unknown(_) => 0.5 * (mine + ghost(b, a, r_ab)),
-                    _ => mine,
-                };
-                diag += g_ab;
-                if let Role::Unknown(ib) = role[b] {
-                    entries.push((ib, g_ab - k_ab));
-                } else {
-                    known += (k_ab - g_ab) * dirichlet(b);
+                None => {
+                    let near_surface = inp.pairs.nl.of(a).iter().any(|&b| inp.surface[b as usize]);
+                    let deficit = rho0 - parts.rho[a];
+                    if near_surface {
+                        deficit.min(0.0)
+                    } else {
+                        deficit
+                    }
                 }
-                known += 2.0 * g_ab * p_plane;
-                wall_rhs += k_ab * rho_extension * inp.wall_acceleration[a].dot(&r_ab);
-            });
-            entries.push((ia, diag));
-            let entries = crate::linalg::merge_row(entries);
-            let rhs = if parts.kind[a] == Kind::Fluid {
-                // s_a = −V_a [ρ0 ∇·u*/Δt + α (ρ0 − ρ)/Δt²] (Asai et al. 2012, eq. 16). Next to a free
-                // surface the summation density is completed by the ghosts of the row's surface
-                // plane (the air side of the support filled as the Laplacian fills it), so a surface
-                // row lifted off the row below reads as expansion and is pulled back, and one pressed
-                // onto it reads as compression. Where no plane stands for the missing air, the cut
-                // support's deficit is not an expansion and only compression counts (the clamp of
-                // PCISPH and IISPH).
-                let rho0 = inp.rho0[a];
-                let deficit = match planes[a] {
-                    Some(_) => {
-                        // Σ m_c W over the ghosts of the neighbours and of the particle itself.
-                        let ghost_mass = |c: usize, d: Vector<D>| {
-                            ghost_offset(parts, inp.volume, planes[a], c, d, kernel.support())
-                                .map_or(0.0, |o| parts.mass[c] * kernel.w(o.norm()))
-                        };
-                        let mut ghosts = 0.0;
-                        inp.pairs
-                            .for_each(a, |c, r_ac, _| ghosts += ghost_mass(c, -r_ac));
-                        ghosts += ghost_mass(a, Vector::<D>::zeros());
-                        rho0 - parts.rho[a] - ghosts / inp.lattice_sum
-                    }
-                    None => {
-                        let near_surface =
-                            inp.pairs.nl.of(a).iter().any(|&b| inp.surface[b as usize]);
-                        let deficit = rho0 - parts.rho[a];
-                        if near_surface {
-                            deficit.min(0.0)
-                        } else {
-                            deficit
-                        }
-                    }
-                };
-                -inp.volume[a]
-                    * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * deficit / (inp.dt * inp.dt))
-                    + known
-            } else {
-                wall_rhs + known
             };
-            (entries, rhs)
-        })
-        .collect();
-    let (mut rows, mut b): (Vec<_>, Vec<f64>) = rows.into_iter().unzip();
-    pin(&floating, &mut rows, &mut b);
-    let a = crate::linalg::csr_from_rows(rows);
+            -inp.volume[a]
+                * (rho0 * inp.div_u[a] / inp.dt + inp.alpha * deficit / (inp.dt * inp.dt))
+                + known
+        } else {
+            wall_rhs + known
+        }
+    });
+    pin(&floating, &mut rows);
+    let (a, b) = rows.into_matrix();
     PpeSystem {
         a,
         b,
@@ -337,14 +327,52 @@ fn floating_groups<const D: usize>(
 /// unknown is pinned to 0: identity row, its column dropped from the others (it multiplies 0).
 /// Pinning without the first part put the whole mismatch on the pinned particle: a pinched liquid
 /// column spun up to 6 cm/s around it in one step.
-fn pin(floating: &[Floating], rows: &mut [Vec<(usize, f64)>], b: &mut [f64]) {
-    for g in floating {
-        let mean = g.members.iter().map(|&i| b[i]).sum::<f64>() / g.members.len() as f64;
-        for &i in &g.members {
-            b[i] -= mean;
-            rows[i].retain(|&(j, _)| j != g.pinned);
-        }
-        rows[g.pinned].clear();
-        b[g.pinned] = 0.0;
+fn pin(floating: &[Floating], rows: &mut AssembledRows) {
+    if floating.is_empty() {
+        return;
     }
+    let m = rows.values.len();
+    // Per row: the column removed from it (the pinned unknown of its group), and whether it is
+    // the pinned row itself (an identity row).
+    let mut dropped = vec![usize::MAX; m];
+    let mut identity = vec![false; m];
+    for g in floating {
+        let mean = g.members.iter().map(|&i| rows.values[i]).sum::<f64>() / g.members.len() as f64;
+        for &i in &g.members {
+            rows.values[i] -= mean;
+            dropped[i] = g.pinned;
+        }
+        identity[g.pinned] = true;
+        rows.values[g.pinned] = 0.0;
+    }
+    let AssembledRows {
+        indptr,
+        indices,
+        data,
+        ..
+    } = rows;
+    let mut kept = 0;
+    let mut start = 0;
+    for i in 0..m {
+        let end = indptr[i + 1];
+        let row_start = kept;
+        if !identity[i] {
+            for k in start..end {
+                if indices[k] != dropped[i] {
+                    indices[kept] = indices[k];
+                    data[kept] = data[k];
+                    kept += 1;
+                }
+            }
+        }
+        if kept == row_start {
+            indices[kept] = i;
+            data[kept] = 1.0;
+            kept += 1;
+        }
+        start = end;
+        indptr[i + 1] = kept;
+    }
+    indices.truncate(kept);
+    data.truncate(kept);
 }

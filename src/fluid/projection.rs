@@ -20,6 +20,8 @@ use std::time::Instant;
 /// between steps) and options.
 pub struct Projection {
     solver: Box<dyn isph_solvers::LinearSolver>,
+    /// The PPE matrix's storage, kept between steps.
+    assembly: crate::linalg::CsrAssembly,
     /// Weight α of the density-error term of the PPE source.
     alpha: f64,
     gradient: GradientKind,
@@ -53,6 +55,7 @@ impl Projection {
             solver: spec
                 .solver
                 .build(spec.tolerance, spec.max_iterations.unwrap_or(10_000)),
+            assembly: crate::linalg::CsrAssembly::default(),
             alpha: match spec.source {
                 SourceKind::DivergenceFree => 0.0,
                 SourceKind::DensityInvariant => 1.0,
@@ -135,7 +138,11 @@ impl<const D: usize> PressureScheme<D> for Projection {
         loads: &Loads<D>,
         dt: f64,
     ) -> Option<ppe::PpeSystem> {
-        Some(self.prepare(core, parts, pairs, loads, dt).sys)
+        let mut assembly = crate::linalg::CsrAssembly::default();
+        Some(
+            self.prepare(core, parts, pairs, loads, dt, &mut assembly)
+                .sys,
+        )
     }
 
     /// One projection step of length `dt` on the pairs of the current positions.
@@ -148,7 +155,8 @@ impl<const D: usize> PressureScheme<D> for Projection {
         dt: f64,
     ) -> Result<FluidReport, FluidError> {
         let n = parts.len();
-        let prep = self.prepare(core, parts, pairs, loads, dt);
+        let mut assembly = std::mem::take(&mut self.assembly);
+        let prep = self.prepare(core, parts, pairs, loads, dt, &mut assembly);
         let sys = &prep.sys;
         let t1 = Instant::now();
         let mut p: Vec<f64> = sys.particle_of.iter().map(|&a| parts.p[a]).collect();
@@ -244,6 +252,8 @@ impl<const D: usize> PressureScheme<D> for Projection {
             wall_solve_factor_s: stats.factor_s,
             wall_rest_s: t_rest,
         }));
+        assembly.recycle(prep.sys.a);
+        self.assembly = assembly;
         Ok(report)
     }
 }
@@ -271,6 +281,7 @@ impl Projection {
         pairs: &Pairs<D>,
         loads: &Loads<D>,
         dt: f64,
+        assembly: &mut crate::linalg::CsrAssembly,
     ) -> Prepared<D> {
         let t_start = Instant::now();
         core.summation_density(parts, pairs);
@@ -297,21 +308,24 @@ impl Projection {
         let t_pre = t_start.elapsed().as_secs_f64();
 
         let t0 = Instant::now();
-        let sys = ppe::assemble(&ppe::PpeInput {
-            parts,
-            pairs,
-            volume: &volume,
-            surface: &surface,
-            normal: &normal,
-            div_u: &div_u,
-            rho0: &parts.fluid.rho0,
-            wall_acceleration: &wall_accel,
-            surface_pressure: &loads.surface_pressure,
-            alpha: self.alpha,
-            dt,
-            laplacian_factor: core.laplacian_factor,
-            lattice_sum: core.lattice_sum,
-        });
+        let sys = ppe::assemble(
+            &ppe::PpeInput {
+                parts,
+                pairs,
+                volume: &volume,
+                surface: &surface,
+                normal: &normal,
+                div_u: &div_u,
+                rho0: &parts.fluid.rho0,
+                wall_acceleration: &wall_accel,
+                surface_pressure: &loads.surface_pressure,
+                alpha: self.alpha,
+                dt,
+                laplacian_factor: core.laplacian_factor,
+                lattice_sum: core.lattice_sum,
+            },
+            assembly,
+        );
         let t_assembly = t0.elapsed().as_secs_f64();
         Prepared {
             sys,

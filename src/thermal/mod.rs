@@ -104,6 +104,8 @@ pub struct Thermal<const D: usize> {
     planes: Vec<Plane>,
     surfaces: Vec<Surface>,
     solver: Box<dyn LinearSolver>,
+    /// The Jacobian's storage, kept between assemblies.
+    assembly: crate::linalg::CsrAssembly,
     laplacian_factor: f64,
     /// Per scene material: a fully molten particle becomes fluid ([`spec::MeltsTo`]).
     melts_to_fluid: Vec<bool>,
@@ -217,6 +219,7 @@ impl<const D: usize> Thermal<D> {
             planes,
             surfaces,
             solver,
+            assembly: crate::linalg::CsrAssembly::default(),
             laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             dx: setup.dx,
             pair_paths: None,
@@ -377,6 +380,7 @@ impl<const D: usize> Thermal<D> {
         // The solver is taken out for the loop (the residual closure borrows `self`) and put back.
         let mut solver =
             std::mem::replace(&mut self.solver, Box::new(isph_solvers::Cholesky::new()));
+        let mut assembly = std::mem::take(&mut self.assembly);
         let (mut h, mut t) = (h_old.clone(), t_old.clone());
         // Nonlinear residual R_a = m (h − hⁿ)/Δt − θ F(T) − (1 − θ) F(Tⁿ), with the heat rates at
         // (h, T) and the largest residual as a temperature [K].
@@ -433,7 +437,16 @@ impl<const D: usize> Thermal<D> {
         {
             iterations += 1;
             let ta = Instant::now();
-            let a_mat = self.assemble(parts, &unknowns, &slot, &terms, &loads, &h, &t, &k, dt);
+            let a_mat = self.assemble(
+                parts,
+                &unknowns,
+                &slot,
+                &terms,
+                &loads,
+                (&h, &t, &k),
+                dt,
+                &mut assembly,
+            );
             // Newton in increment form, A d = −R: the right-hand side is the residual itself, so
             // round-off scales with the correction, not with m C T / Δt (C = L/δ on the plateau
             // would amplify it 10⁵-fold).
@@ -452,6 +465,7 @@ impl<const D: usize> Thermal<D> {
                 }
             };
             t_solve += ts.elapsed().as_secs_f64();
+            assembly.recycle(a_mat);
             linear_iterations += stats.iterations;
             last_stats = stats;
             // Source update: h^{k+1} = h^k + C d, T^{k+1} = T(h^{k+1}).
@@ -463,6 +477,7 @@ impl<const D: usize> Thermal<D> {
             (r, rates, residual_t, k) = residual(&h, &t);
         }
         self.solver = solver;
+        self.assembly = assembly;
         if let Some(e) = failure {
             return Err(e);
         }
@@ -533,7 +548,8 @@ impl<const D: usize> Thermal<D> {
     }
 
     /// The Jacobian of one nonlinear iteration (rows: the unknown particles), symmetric positive
-    /// definite: m C/Δt + θ Σ G on the diagonal, −θ σ G off it, plus the linearised face terms.
+    /// definite: m C/Δt + θ Σ G on the diagonal, −θ σ G off it, plus the linearised face terms;
+    /// `(h, t, k)` the iterate's enthalpy, temperature and conductivity.
     #[allow(clippy::too_many_arguments)]
     fn assemble(
         &self,
@@ -542,36 +558,31 @@ impl<const D: usize> Thermal<D> {
         slot: &[usize],
         terms: &[Vec<Term>],
         loads: &[FaceLoad],
-        h: &[f64],
-        t: &[f64],
-        k: &[f64],
+        (h, t, k): (&[f64], &[f64], &[f64]),
         dt: f64,
+        assembly: &mut crate::linalg::CsrAssembly,
     ) -> CsMat<f64> {
         let theta = self.spec.theta;
-        let rows: Vec<Vec<(usize, f64)>> = unknowns
-            .par_iter()
-            .with_min_len(256)
-            .map(|&a| {
-                let c = self.phase(parts, a).capacity(h[a]);
-                let mut diag = parts.mass[a] / dt * c;
-                let mut entries: Vec<(usize, f64)> = Vec::with_capacity(terms[a].len() + 1);
-                for term in &terms[a] {
-                    let b = term.b as usize;
-                    let g = theta * term.conductance(k[a], k[b]);
-                    diag += g;
-                    if b == a {
-                        diag -= g * term.sigma;
-                    } else if slot[b] != usize::MAX {
-                        entries.push((slot[b], -g * term.sigma));
-                    }
+        let rows = assembly.rows(unknowns.len(), |i, entries| {
+            let a = unknowns[i];
+            let c = self.phase(parts, a).capacity(h[a]);
+            let mut diag = parts.mass[a] / dt * c;
+            for term in &terms[a] {
+                let b = term.b as usize;
+                let g = theta * term.conductance(k[a], k[b]);
+                diag += g;
+                if b == a {
+                    diag -= g * term.sigma;
+                } else if slot[b] != usize::MAX {
+                    entries.push((slot[b], -g * term.sigma));
                 }
-                let load = &loads[a];
-                // d/dT of −[hA(T∞ − T) + εσA(T∞⁴ − T⁴)] at T_k: radiation linearised about T_k.
-                diag += theta * (load.convection + 4.0 * load.radiation * t[a].powi(3));
-                entries.push((slot[a], diag));
-                crate::linalg::merge_row(entries)
-            })
-            .collect();
-        crate::linalg::csr_from_rows(rows)
+            }
+            let load = &loads[a];
+            // d/dT of −[hA(T∞ − T) + εσA(T∞⁴ − T⁴)] at T_k: radiation linearised about T_k.
+            diag += theta * (load.convection + 4.0 * load.radiation * t[a].powi(3));
+            entries.push((slot[a], diag));
+            0.0
+        });
+        rows.into_matrix().0
     }
 }
