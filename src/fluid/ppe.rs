@@ -166,6 +166,10 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>, assembly: &mut CsrAssembly) -
     // Weight of the ghost of particle c in the row of particle a, K = −2 V_a V_c F(|x_a − x_c'|)
     // ([`super::surface::ghost_offset`]). `d` is x_c − x_a.
     let ghost = |a: usize, c: usize, d: Vector<D>| -> f64 {
+        // Most rows have no plane: decided here, before the call.
+        if planes[a].is_none() {
+            return 0.0;
+        }
         match ghost_offset(parts, inp.volume, planes[a], c, d, kernel.support()) {
             Some(o) => {
                 let r = o.norm();
@@ -180,6 +184,7 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>, assembly: &mut CsrAssembly) -
         let own_ghost = ghost(a, a, Vector::<D>::zeros());
         let mut diag = 2.0 * own_ghost;
         let mut wall_rhs = 0.0;
+        let is_wall = parts.kind[a] != Kind::Fluid;
         // A wall row extends the fluid's hydrostatic field, ρ0 of the fluid it bounds.
         let rho_extension = if parts.kind[a] == Kind::Fluid {
             inp.rho0[a]
@@ -214,7 +219,9 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>, assembly: &mut CsrAssembly) -
                 known += (k_ab - g_ab) * dirichlet(b);
             }
             known += 2.0 * g_ab * p_plane;
-            wall_rhs += k_ab * rho_extension * inp.wall_acceleration[a].dot(&r_ab);
+            if is_wall {
+                wall_rhs += k_ab * rho_extension * inp.wall_acceleration[a].dot(&r_ab);
+            }
         });
         entries.push((ia, diag));
         if parts.kind[a] == Kind::Fluid {
