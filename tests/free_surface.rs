@@ -138,9 +138,12 @@ fn ppe_still_water_stays_still_past_three_seconds() {
 
 #[test]
 #[ignore = "aim missed (issue 12): homogenise stirs still water at 4e-2 √(gH) after 3.2 s (aim \
-            5e-3) and its floor pressure is 37 % off. The side walls' contact line drives it: without \
-            side walls (tank_periodic_2d) the noise follows the stopping tolerance (2.7e-4 at 1e-8), \
-            with them 1.35e-2 remains; the top particle at each wall leaves it from the first frames"]
+            5e-3) and its floor pressure is 37 % off. Without side walls (tank_periodic_2d) the noise \
+            follows the stopping tolerance (2.7e-4 at 1e-8); with them 1.35e-2 remains at 1e-8. The dry \
+            wall above the waterline pushes the top corner particle off the wall (15x its speed at \
+            0.02 s without it), but is not what sets the noise (halved tank at 1e-7: 4.4e-2 without, \
+            3.4e-2 with). The square start lattice is linearly unstable under the symmetric pressure \
+            force: step Jacobian of tank_periodic_2d at rest, 20.6 /s at g and 41.3 /s at 4 g (∝ √g)"]
 fn homogenise_still_water_stays_still_past_three_seconds() {
     let run = still_tank("homogenise", 3.2);
     assert!(run.last().speed_ratio < 5e-3, "{}", run.last().speed_ratio);
@@ -149,7 +152,8 @@ fn homogenise_still_water_stays_still_past_three_seconds() {
 #[test]
 #[ignore = "aim missed (issue 12): wcsph stirs the halved tank at 1.6e-2 √(gH) after 3.2 s with the \
             floor 1.6 % off (the full tank: 6.4e-3 √(gH), +0.89 %); aim 5e-3 √(gH), 1 %. Without side \
-            walls (tank_periodic_2d) 6.5e-5 at 1 s: the contact line at the walls drives it"]
+            walls (tank_periodic_2d) 6.5e-5 at 1 s: the contact line at the walls drives it. The square \
+            start lattice is linearly unstable here too (step Jacobian of tank_periodic_2d: 56 /s)"]
 fn wcsph_still_water_stays_still_past_three_seconds() {
     let run = still_tank("wcsph", 3.2);
     assert!(run.last().speed_ratio < 5e-3, "{}", run.last().speed_ratio);
