@@ -172,16 +172,21 @@ struct RowChunk {
 
 /// The raw CSR arrays of an assembled square matrix and one value per row (its right-hand side).
 pub struct AssembledRows {
+    /// Start of each row in `indices` and `data`, and their length last.
     pub indptr: Vec<usize>,
+    /// Column of each entry, ascending within a row.
     pub indices: Vec<usize>,
+    /// Value of each entry.
     pub data: Vec<f64>,
+    /// The value each row's closure returned.
     pub values: Vec<f64>,
 }
 
 impl CsrAssembly {
-    /// The m × m matrix whose row i is what `row(i, entries)` appends to `entries` (in any order;
-    /// entries of one column are added up, [`merge_row_in_place`]), with the value it returns. A row with no
-    /// entry becomes an identity row (an unknown pinned to a fixed value).
+    /// The m × m matrix whose row i is what `row(i, entries)` pushes onto `entries` (in any order;
+    /// entries of one column are added up, [`merge_row_in_place`]), with the value it returns. A
+    /// row with no entry becomes an identity row (an unknown pinned to a fixed value). `entries`
+    /// already holds the chunk's earlier rows: the closure may only push.
     pub fn rows<F>(&mut self, m: usize, row: F) -> AssembledRows
     where
         F: Fn(usize, &mut Vec<(usize, f64)>) -> f64 + Sync,

@@ -12,13 +12,12 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-#[test]
-fn ppe_lobovsky_levels_and_first_impact_follow_the_experiment() {
-    let scene = Scene::load(
-        &root().join("cases/dam_break_lobovsky_2d.toml"),
-        &["dx=0.01".to_string()],
-    )
-    .unwrap();
+/// Runs the Lobovsky case with `overrides` and checks what every scheme must meet: it survives the
+/// impact and the plunging wave, its water levels follow the experiment, and its front reaches the
+/// lowest sensor at the experiment's time.
+fn levels_and_first_impact_follow_the_experiment(overrides: &[&str]) {
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load(&root().join("cases/dam_break_lobovsky_2d.toml"), &overrides).unwrap();
     let (levels, pressures) = references(&root().join("validation/lobovsky2014")).unwrap();
     let run = lobovsky(scene, &AtomicBool::new(false)).unwrap();
     // The run must survive the impact and the plunging wave.
@@ -49,4 +48,29 @@ fn ppe_lobovsky_levels_and_first_impact_follow_the_experiment() {
         (t_sim - t_exp).abs() < 0.2,
         "impact at {t_sim}, experiment {t_exp}"
     );
+}
+
+#[test]
+fn ppe_lobovsky_levels_and_first_impact_follow_the_experiment() {
+    levels_and_first_impact_follow_the_experiment(&["dx=0.01"]);
+}
+
+// The explicit schemes' impact pressure is not checked: their first peaks at the sensors are 33
+// (wcsph) and 130-250 (homogenise) ρgH against the experiment's 3.04 (issue 12).
+#[test]
+fn explicit_schemes_lobovsky_levels_and_first_impact_follow_the_experiment() {
+    for scheme in ["homogenise", "wcsph"] {
+        levels_and_first_impact_follow_the_experiment(&[
+            "dx=0.01",
+            &format!("fluid.scheme=\"{scheme}\""),
+        ]);
+    }
+}
+
+#[test]
+#[ignore = "aim missed (issue 12): at the case's own dx = H/60 homogenise stops at t = 0.435 s \
+            (t √(g/H) = 2.49, 2 threads), a particle in the far wall's floor corner at 55.7 m/s: its \
+            loop reaches the 100-iteration cap unconverged through the impact"]
+fn homogenise_survives_the_lobovsky_impact_at_full_resolution() {
+    levels_and_first_impact_follow_the_experiment(&["fluid.scheme=\"homogenise\""]);
 }

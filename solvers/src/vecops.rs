@@ -70,14 +70,15 @@ pub fn zip_apply(y: &mut [f64], x: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
 
 /// Sorts a row's entries by column and adds up entries of the same column (a pair and a mirror
 /// ghost of the same particle, the contributions of one aggregate to a prolongator row).
-/// In place: no second row is allocated (the PPE merges one row per unknown every step).
+/// In place: no second row is allocated.
 pub fn merge_row(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
     let kept = merge_row_in_place(&mut entries);
     entries.truncate(kept);
     entries
 }
 
-/// [`merge_row`] on a slice: the merged row is the first `k` entries, `k` returned.
+/// [`merge_row`] on a slice: the merged row is the first `k` entries, `k` returned (what the
+/// matrix assemblies call on every row, every step).
 pub fn merge_row_in_place(entries: &mut [(usize, f64)]) -> usize {
     entries.sort_unstable_by_key(|e| e.0);
     let mut kept = 0;

@@ -362,6 +362,9 @@ fn pin(floating: &[Floating], rows: &mut AssembledRows) {
     let mut start = 0;
     for i in 0..m {
         let end = indptr[i + 1];
+        // Every assembled row has an entry, so the identity entry below never overwrites the next
+        // row's first one before it is read.
+        debug_assert!(end > start);
         let row_start = kept;
         if !identity[i] {
             for k in start..end {
