@@ -69,8 +69,9 @@ fn explicit_schemes_lobovsky_levels_and_first_impact_follow_the_experiment() {
 
 #[test]
 #[ignore = "aim missed (issue 12): at the case's own dx = H/60 homogenise stops at t = 0.435 s \
-            (t √(g/H) = 2.49, 2 threads), a particle in the far wall's floor corner at 55.7 m/s: its \
-            loop reaches the 100-iteration cap unconverged through the impact"]
+            (t √(g/H) = 2.49, 2 threads), a particle in the far wall's floor corner at 55.7 m/s. Its \
+            loop reaches the 100-iteration cap unconverged through the impact, but the cap is not \
+            the cause: with max_iterations = 500 it stops at 0.438 s, the same corner at 60 m/s"]
 fn homogenise_survives_the_lobovsky_impact_at_full_resolution() {
     levels_and_first_impact_follow_the_experiment(&["fluid.scheme=\"homogenise\""]);
 }
