@@ -7,7 +7,7 @@ use crate::scene::Scene;
 /// One stability limit on the time step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limit {
-    /// Short name: `cfl`, `viscous`, `body_force`.
+    /// Short name: `acoustic`, `cfl`, `viscous`, `capillary`, `body_force`.
     pub name: &'static str,
     /// Largest stable step [s].
     pub dt: f64,
@@ -19,8 +19,8 @@ pub struct Limit {
 pub const DEFAULT_CFL: f64 = 0.2;
 
 /// Reference velocity for the CFL limit before the flow has developed: the larger of the fastest
-/// initial particle and the free-fall speed √(2 g H) over the fluid's height H, g the magnitudes
-/// of gravity and the `[[body_forces]]` added.
+/// initial particle, the free-fall speed √(2 g H) over the fluid's height H (g the magnitudes
+/// of gravity and the `[[body_forces]]` added) and, with surface tension, the capillary speed.
 pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f64 {
     // Gravity and the body forces, each as strong as it may be in any direction.
     let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
@@ -37,7 +37,18 @@ pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f
         .fold(0.0, f64::max);
     // Droplets enter at their emitter's speed (a scene of droplets alone has no fluid at first).
     let emitted = scene.droplets.as_ref().map_or(0.0, |d| d.speed);
-    v0.max(emitted).max((2.0 * g * height).sqrt())
+    // Surface tension moves a body of size H at the capillary speed √(γ / (ρ H)).
+    let capillary = scene
+        .fluid
+        .as_ref()
+        .and_then(|f| f.surface_tension)
+        .map_or(0.0, |t| {
+            let rho = lightest_density(scene);
+            (t.coefficient / (rho * height)).sqrt()
+        });
+    v0.max(emitted)
+        .max((2.0 * g * height).sqrt())
+        .max(capillary)
 }
 
 /// The limits for velocity scale `u_max` (fluid scenes only; empty when nothing limits the step);
@@ -77,6 +88,15 @@ pub fn limits(scene: &Scene, u_max: f64, sound_speed: Option<f64>) -> Vec<Limit>
             formula: format!("0.125 h² / ν with ν = {nu:.4e} m²/s"),
         });
     }
+    if let Some(tension) = scene.fluid.as_ref().and_then(|f| f.surface_tension) {
+        let rho = lightest_density(scene);
+        let gamma = tension.coefficient;
+        out.push(Limit {
+            name: "capillary",
+            dt: crate::fluid::capillary::capillary_time_step(rho, h, gamma),
+            formula: format!("0.25 √(ρ h³ / (2π γ)) with ρ = {rho:.4e} kg/m³, γ = {gamma:.4e} N/m"),
+        });
+    }
     let g: f64 = scene.gravity().iter().map(|c| c * c).sum::<f64>().sqrt();
     if g > 0.0 {
         // Body force: dt ≤ 0.25 √(h / |f|) (Monaghan 1992, eq. 4.12).
@@ -87,6 +107,15 @@ pub fn limits(scene: &Scene, u_max: f64, sound_speed: Option<f64>) -> Vec<Limit>
         });
     }
     out
+}
+
+/// The density of the scene's lightest material: any may be (or melt into) the fluid.
+fn lightest_density(scene: &Scene) -> f64 {
+    scene
+        .materials
+        .iter()
+        .map(|m| m.density)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The most restrictive limit.

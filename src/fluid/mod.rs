@@ -32,6 +32,7 @@
 //!   its kink in still water and grows a vertical mode by a fixed factor per step (the 3-D tank broke
 //!   up at 11.3 s); wall contact keeps particles out instead.
 
+pub mod capillary;
 mod gradient;
 pub mod homogenise;
 pub mod ppe;

@@ -46,6 +46,10 @@ pub struct ProjectionReport {
     pub wall_solve_setup_s: f64,
     pub wall_solve_factor_s: f64,
     pub wall_rest_s: f64,
+    /// Free-surface particles whose curvature was not resolved, so that surface tension left them
+    /// at the pressure loads' value ([`super::capillary`]; absent without surface tension).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub curvature_unresolved: Option<usize>,
 }
 
 impl Projection {
@@ -175,10 +179,10 @@ impl<const D: usize> PressureScheme<D> for Projection {
         let t_solve = t1.elapsed().as_secs_f64();
 
         let t2 = Instant::now();
-        // Dirichlet rows at their surface pressure (0 unless a pressure load acts).
+        // Dirichlet rows at their surface pressure (0 unless a pressure load or surface tension acts).
         for (a, v) in parts.p.iter_mut().enumerate() {
             *v = if prep.surface[a] {
-                loads.surface_pressure.get(a).copied().unwrap_or(0.0)
+                prep.surface_pressure.get(a).copied().unwrap_or(0.0)
             } else {
                 0.0
             };
@@ -251,6 +255,7 @@ impl<const D: usize> PressureScheme<D> for Projection {
             wall_solve_setup_s: stats.setup_s,
             wall_solve_factor_s: stats.factor_s,
             wall_rest_s: t_rest,
+            curvature_unresolved: prep.curvature_unresolved,
         }));
         assembly.recycle(prep.sys.a);
         self.assembly = assembly;
@@ -262,6 +267,11 @@ impl<const D: usize> PressureScheme<D> for Projection {
 /// corrector needs, with the phase times so far.
 struct Prepared<const D: usize> {
     sys: ppe::PpeSystem,
+    /// The Dirichlet value of each free-surface row (empty: 0): the pressure loads' and the
+    /// Young–Laplace pressure γκ.
+    surface_pressure: Vec<f64>,
+    /// Surface particles whose curvature the fit could not resolve (None without surface tension).
+    curvature_unresolved: Option<usize>,
     volume: Vec<f64>,
     surface: Vec<bool>,
     near_surface: Vec<bool>,
@@ -306,6 +316,15 @@ impl Projection {
             core.gradient_factor,
         );
         let t_pre = t_start.elapsed().as_secs_f64();
+        let t_surface = Instant::now();
+        let tension = core.spec.surface_tension.map(|t| {
+            let curvature =
+                super::capillary::interface_curvature(parts, pairs, &surface, &normal, &volume, dt);
+            (t.coefficient, curvature)
+        });
+        let (surface_pressure, curvature_unresolved) =
+            surface_pressure(parts, loads, &surface, tension);
+        let t_pre = t_pre + t_surface.elapsed().as_secs_f64();
 
         let t0 = Instant::now();
         let sys = ppe::assemble(
@@ -318,7 +337,7 @@ impl Projection {
                 div_u: &div_u,
                 rho0: &parts.fluid.rho0,
                 wall_acceleration: &wall_accel,
-                surface_pressure: &loads.surface_pressure,
+                surface_pressure: &surface_pressure,
                 alpha: self.alpha,
                 dt,
                 laplacian_factor: core.laplacian_factor,
@@ -329,6 +348,8 @@ impl Projection {
         let t_assembly = t0.elapsed().as_secs_f64();
         Prepared {
             sys,
+            surface_pressure,
+            curvature_unresolved,
             volume,
             surface,
             near_surface,
@@ -339,4 +360,35 @@ impl Projection {
             t_assembly,
         }
     }
+}
+
+/// The Dirichlet value of each free-surface row: the pressure loads' surface pressure plus, with
+/// surface tension (its coefficient γ and each particle's curvature κ), the Young–Laplace
+/// pressure γκ ([`super::capillary`]); and the count of surface particles whose curvature was
+/// unresolved (None without surface tension).
+fn surface_pressure<const D: usize>(
+    parts: &Particles<D>,
+    loads: &Loads<D>,
+    surface: &[bool],
+    tension: Option<(f64, Vec<Option<f64>>)>,
+) -> (Vec<f64>, Option<usize>) {
+    let Some((gamma, curvature)) = tension else {
+        return (loads.surface_pressure.clone(), None);
+    };
+    let mut unresolved = 0;
+    let pressure = (0..parts.len())
+        .map(|a| {
+            let load = loads.surface_pressure.get(a).copied().unwrap_or(0.0);
+            match curvature[a] {
+                Some(k) => load + gamma * k,
+                None => {
+                    if surface[a] && parts.kind[a] == crate::particles::Kind::Fluid {
+                        unresolved += 1;
+                    }
+                    load
+                }
+            }
+        })
+        .collect();
+    (pressure, Some(unresolved))
 }

@@ -181,6 +181,10 @@ pub struct FluidSpec {
     /// How grains meet the fluid: `unresolved` (default) or `resolved`.
     #[serde(default)]
     pub grains: GrainCoupling,
+    /// Surface tension on the free surface (`ppe` only): `{ coefficient = γ }` [N/m]
+    /// ([`super::capillary`]).
+    #[serde(default)]
+    pub surface_tension: Option<super::capillary::SurfaceTensionSpec>,
 }
 
 impl FluidSpec {
@@ -227,6 +231,30 @@ impl FluidSpec {
                 v,
                 "must be > 0 and finite",
             ));
+        }
+        if let Some(st) = self.surface_tension {
+            if !(st.coefficient > 0.0 && st.coefficient.is_finite()) {
+                return Err(SceneError::invalid(
+                    "fluid.surface_tension.coefficient",
+                    st.coefficient,
+                    "must be > 0 and finite",
+                ));
+            }
+            // The explicit schemes have no Dirichlet surface to carry the Young–Laplace pressure.
+            if self.scheme != SchemeKind::Ppe {
+                return Err(SceneError::invalid(
+                    "fluid.surface_tension",
+                    self.scheme.name(),
+                    "acts through the projection's free-surface condition: needs scheme = \"ppe\"",
+                ));
+            }
+            if !self.free_surface {
+                return Err(SceneError::invalid(
+                    "fluid.surface_tension",
+                    "free_surface = false",
+                    "needs the free surface",
+                ));
+            }
         }
         super::scheme::validate_options(self)
     }
