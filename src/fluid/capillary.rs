@@ -13,8 +13,10 @@
 //! particle's outward normal n (from [`super::surface::normals`]), the surface particles of its
 //! support (the particle itself included, weights W(r)) are fitted by a quadratic height function
 //! h(s) = c0 + g·s + ½ sᵀ H s over the tangent coordinates s; the principal curvatures are the
-//! eigenvalues of −I⁻¹ II with I = 1 + g gᵀ and II = H / √(1 + |g|²) (do Carmo 1976, §3-3). A fit
-//! is exact for a circle's chord up to O(s⁴), so κ has no smoothing length in it, unlike ∇·n.
+//! eigenvalues of −I⁻¹ II with I = 1 + g gᵀ and II = H / √(1 + |g|²) (do Carmo 1976, §3-3). κ has
+//! no smoothing length in it, unlike ∇·n; the quadratic misses a circle's quartic term κ³s⁴/8, so
+//! its error is second order in Δx/R: +1.05 (Δx/R)² on the five points of a surface row (the
+//! tests' `fit_bound`), which is most of the Laplace tests' error (+1.8 % at R = 8 Δx).
 //!
 //! **Where the interface is.** A body of particles of spacing Δx fills their cells, so its
 //! interface lies Δx/2 beyond the centres of its surface particles: each principal curvature is
@@ -215,29 +217,40 @@ mod tests {
             .collect()
     }
 
+    /// The fit's bound: a quadratic height function misses the circle's quartic term
+    /// κ³s⁴/8 (z = R − √(R² − s²), Taylor), so κ is second order in the points' spacing d:
+    /// |κR − 1| ≤ 2 (d/R)², at R = 8 d a quarter of the Laplace test's 5 % (welding_scenes.md G11).
+    fn fit_bound(radius: f64, spacing: f64) -> f64 {
+        2.0 * (spacing / radius).powi(2)
+    }
+
     #[test]
-    fn a_circle_has_curvature_one_over_its_radius() {
-        for radius in [0.01, 0.05, 0.3] {
-            let k = principal_curvatures(
-                &circle_points(radius, 0.001, 3),
-                &Vector::<2>::new(0.0, 1.0),
-                0.001,
-            )
-            .unwrap();
-            assert!((k[0] * radius - 1.0).abs() < 1e-3, "{radius}: {}", k[0]);
+    fn a_circle_has_curvature_one_over_its_radius_to_second_order() {
+        // ±2 points either side, as a particle's support (2.6 Δx) holds on a surface row.
+        for radius in [0.008, 0.02, 0.05, 0.3] {
+            let error = |d: f64| {
+                let k = principal_curvatures(
+                    &circle_points(radius, d, 2),
+                    &Vector::<2>::new(0.0, 1.0),
+                    d,
+                )
+                .unwrap();
+                k[0] * radius - 1.0
+            };
+            let (coarse, fine) = (error(1e-3), error(5e-4));
+            assert!(coarse.abs() < fit_bound(radius, 1e-3), "{radius}: {coarse}");
+            let order = (coarse / fine).log2();
+            assert!((order - 2.0).abs() < 0.1, "{radius}: order {order}");
         }
     }
 
     #[test]
     fn a_concave_surface_has_negative_curvature() {
         // The same circle seen from outside: the fluid's outward normal points to its centre.
-        let k = principal_curvatures(
-            &circle_points(0.02, 0.001, 3),
-            &Vector::<2>::new(0.0, -1.0),
-            0.001,
-        )
-        .unwrap();
-        assert!((k[0] * 0.02 + 1.0).abs() < 1e-3, "{}", k[0]);
+        let (r, d) = (0.02, 0.001);
+        let k =
+            principal_curvatures(&circle_points(r, d, 2), &Vector::<2>::new(0.0, -1.0), d).unwrap();
+        assert!((k[0] * r + 1.0).abs() < fit_bound(r, d), "{}", k[0]);
     }
 
     #[test]
@@ -257,12 +270,13 @@ mod tests {
             }
         }
         let up = Vector::<3>::new(0.0, 0.0, 1.0);
+        let bound = fit_bound(r, d);
         let k = principal_curvatures(&sphere, &up, d).unwrap();
-        assert!(k.iter().all(|k| (k * r - 1.0).abs() < 1e-3), "{k:?}");
+        assert!(k.iter().all(|k| (k * r - 1.0).abs() < bound), "{k:?}");
         let mut k = principal_curvatures(&cylinder, &up, d).unwrap();
         k.sort_by(f64::total_cmp);
         assert!(
-            k[0].abs() * r < 1e-3 && (k[1] * r - 1.0).abs() < 1e-3,
+            k[0].abs() * r < bound && (k[1] * r - 1.0).abs() < bound,
             "{k:?}"
         );
     }
