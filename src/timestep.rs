@@ -37,15 +37,15 @@ pub fn reference_speed<const D: usize>(scene: &Scene, parts: &Particles<D>) -> f
         .fold(0.0, f64::max);
     // Droplets enter at their emitter's speed (a scene of droplets alone has no fluid at first).
     let emitted = scene.droplets.as_ref().map_or(0.0, |d| d.speed);
-    // Surface tension moves a body of size H at the capillary speed √(γ / (ρ H)).
-    let capillary = scene
-        .fluid
-        .as_ref()
-        .and_then(|f| f.surface_tension)
-        .map_or(0.0, |t| {
-            let rho = lightest_density(scene);
-            (t.coefficient / (rho * height)).sqrt()
-        });
+    // Surface tension moves a body of size H at the capillary speed √(γ / (ρ H)), at which the
+    // Weber number ρ U² H / γ is 1.
+    let capillary = match (
+        scene.fluid.as_ref().and_then(|f| f.surface_tension),
+        lightest_density(scene),
+    ) {
+        (Some(t), Some(rho)) => (t.coefficient / (rho * height)).sqrt(),
+        _ => 0.0,
+    };
     v0.max(emitted)
         .max((2.0 * g * height).sqrt())
         .max(capillary)
@@ -88,8 +88,10 @@ pub fn limits(scene: &Scene, u_max: f64, sound_speed: Option<f64>) -> Vec<Limit>
             formula: format!("0.125 h² / ν with ν = {nu:.4e} m²/s"),
         });
     }
-    if let Some(tension) = scene.fluid.as_ref().and_then(|f| f.surface_tension) {
-        let rho = lightest_density(scene);
+    if let (Some(tension), Some(rho)) = (
+        scene.fluid.as_ref().and_then(|f| f.surface_tension),
+        lightest_density(scene),
+    ) {
         let gamma = tension.coefficient;
         out.push(Limit {
             name: "capillary",
@@ -109,13 +111,10 @@ pub fn limits(scene: &Scene, u_max: f64, sound_speed: Option<f64>) -> Vec<Limit>
     out
 }
 
-/// The density of the scene's lightest material: any may be (or melt into) the fluid.
-fn lightest_density(scene: &Scene) -> f64 {
-    scene
-        .materials
-        .iter()
-        .map(|m| m.density)
-        .fold(f64::INFINITY, f64::min)
+/// The density of the scene's lightest material (any may be, or melt into, the fluid; walls and
+/// grains included, which only makes the limit safer); None without materials.
+fn lightest_density(scene: &Scene) -> Option<f64> {
+    scene.materials.iter().map(|m| m.density).reduce(f64::min)
 }
 
 /// The most restrictive limit.

@@ -1,11 +1,14 @@
 //! Surface tension as the projection's Young–Laplace free-surface condition (issue 16, G11;
 //! welding_scenes.md G11 gives the tests and their bounds):
-//! - Laplace pressure of a 2-D disc (γ/R) and a 3-D drop (2γ/R) at three radii (8, 12, 16 Δx):
-//!   each within 5 %, and the slope of the inner pressure against 1/R within 5 % of γ (D − 1
-//!   times γ in 3-D);
-//! - a still drop shows no current above 1e-3 √(γ/(ρR)) once its start has died down;
+//! - Laplace pressure of a 2-D disc (γ/R) and a 3-D drop (2γ/R) at three radii: each within 5 %,
+//!   and the slope of the inner pressure against 1/R within 5 % of γ (D − 1 times γ in 3-D); discs
+//!   at 8, 12 and 16 Δx, balls at 8, 10 and 12 Δx in CI (8, 12 and 16 Δx ignored, 6 minutes);
+//! - a square drop relaxes to a circle at the Laplace pressure;
+//! - a still drop shows no current above 1e-3 √(γ/(ρR)) once its start has died down, and no net
+//!   momentum or angular momentum;
 //! - an n = 2 oscillation at Lamb's frequency ω² = 6γ/(ρR³) (2-D), within 10 %;
-//! - a flat surface feels none of it: still water with surface tension stays as still as without.
+//! - a flat surface feels none of it: still water with a steel's surface tension stays as still
+//!   as without.
 
 use isph::particles::Kind;
 use isph::scene::Scene;
@@ -75,12 +78,6 @@ fn max_speed<const D: usize>(sim: &Simulation<D>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn run_to_end<const D: usize>(sim: &mut Simulation<D>) {
-    while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
-        sim.step_once().expect("step");
-    }
-}
-
 /// Least-squares slope of y against x.
 fn slope(points: &[(f64, f64)]) -> f64 {
     let n = points.len() as f64;
@@ -111,13 +108,13 @@ fn drop_radius<const D: usize>(sim: &Simulation<D>) -> f64 {
 
 /// Runs `sim` to its end and returns (drop radius, inner pressure averaged over the samples
 /// taken every `every` seconds from `from` on).
-fn settled_pressure<const D: usize>(mut sim: Simulation<D>, from: f64, every: f64) -> (f64, f64) {
-    let radius = drop_radius(&sim);
+fn settled_pressure<const D: usize>(sim: &mut Simulation<D>, from: f64, every: f64) -> (f64, f64) {
+    let radius = drop_radius(sim);
     let (mut next, mut sum, mut count) = (from, 0.0, 0.0);
     while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
         sim.step_once().expect("step");
         if sim.t >= next {
-            sum += inner_pressure(&sim, radius);
+            sum += inner_pressure(sim, radius);
             count += 1.0;
             next += every;
         }
@@ -132,9 +129,9 @@ fn check_laplace<const D: usize>(make: impl Fn(f64) -> Scene, radii: [f64; 3], f
     let tension = (D - 1) as f64 * GAMMA;
     let mut points = Vec::new();
     for nominal in radii {
-        let sim = Simulation::<D>::new(make(nominal)).unwrap();
+        let mut sim = Simulation::<D>::new(make(nominal)).unwrap();
         let dx = sim.scene.dx;
-        let (radius, p) = settled_pressure(sim, from, 0.01);
+        let (radius, p) = settled_pressure(&mut sim, from, 0.01);
         println!(
             "{D}-D drop R = {nominal} m ({:.0} dx; radius of its volume {radius:.5} m): inner p {p:.4} Pa against {}γ/R = {:.4} ({:+.2} %)",
             nominal / dx,
@@ -172,33 +169,136 @@ fn laplace_pressure_of_a_sphere_is_two_gamma_over_r() {
 }
 
 #[test]
-#[ignore = "6 minutes on 2 cores (17,000 particles at R = 16 dx); measured: +1.58 %, +0.76 %, +0.26 % against 2γ/R, slope +2.96 %"]
+#[ignore = "6 minutes on 2 cores (17,000 particles at R = 16 dx); measured: +1.58 %, +0.76 %, +1.40 % against 2γ/R, slope +1.96 %"]
 fn laplace_pressure_of_a_sphere_at_the_reference_radii() {
     check_laplace::<3>(|r| ball(r, 0.2), [0.008, 0.012, 0.016], 0.15);
 }
 
+/// Net momentum |Σ m v| over M √(γ/(ρR)) and angular momentum |Σ m (x − c) × v| over
+/// M R √(γ/(ρR)) of the fluid (2-D).
+fn net_momenta(sim: &Simulation<2>, radius: f64) -> (f64, f64) {
+    let c = centre(sim);
+    let p = &sim.particles;
+    let (mut momentum, mut angular, mut mass) = (isph::particles::Vector::<2>::zeros(), 0.0, 0.0);
+    for a in (0..p.len()).filter(|&a| p.kind[a] == Kind::Fluid) {
+        let d = p.x[a] - c;
+        momentum += p.v[a] * p.mass[a];
+        angular += p.mass[a] * (d[0] * p.v[a][1] - d[1] * p.v[a][0]);
+        mass += p.mass[a];
+    }
+    let speed = (GAMMA / (RHO * radius)).sqrt();
+    (
+        momentum.norm() / (mass * speed),
+        angular.abs() / (mass * radius * speed),
+    )
+}
+
 #[test]
-fn a_still_drop_has_no_lasting_current() {
+fn a_still_drop_has_no_lasting_current_and_no_net_momentum() {
     // The lattice disc is a staircase: its start oscillates (n = 4 mostly) and the viscosity damps
-    // it. What must not remain is a current that surface tension itself keeps driving.
+    // it. What must not remain is a current that surface tension itself keeps driving; and a
+    // closed surface's pressure γκ has no resultant (∮ κ n dS = 0), so the drop must not start to
+    // drift or spin. The drift bound: 1e-3 of the capillary speed, as the current's.
     let radius = 0.01;
     let mut sim = Simulation::<2>::new(disc(radius, 0.8, &[])).unwrap();
-    run_to_end(&mut sim);
+    let mut worst: (f64, f64) = (0.0, 0.0);
+    while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
+        sim.step_once().expect("step");
+        let (m, l) = net_momenta(&sim, radius);
+        worst = (worst.0.max(m), worst.1.max(l));
+    }
     let capillary_speed = (GAMMA / (RHO * radius)).sqrt();
     let v = max_speed(&sim);
     println!(
-        "still drop at t = {:.2} s: v_max {v:.3e} m/s = {:.2e} √(γ/(ρR))",
+        "still drop at t = {:.2} s: v_max {v:.3e} m/s = {:.2e} √(γ/(ρR)); largest net momentum {:.2e} M√(γ/(ρR)), angular momentum {:.2e} MR√(γ/(ρR))",
         sim.t,
-        v / capillary_speed
+        v / capillary_speed,
+        worst.0,
+        worst.1
     );
     assert!(v < 1e-3 * capillary_speed, "v_max {v}");
+    assert!(worst.0 < 1e-3 && worst.1 < 1e-3, "{worst:?}");
+}
+
+/// Runs the square drop of side 2a = 18 Δx at viscosity `mu` to 0.8 s and returns (largest
+/// kinetic energy over the excess surface energy of the square, surface radii spread over Δx,
+/// inner pressure over γ/R at the end − 1); None for a run that stopped.
+fn square_drop(mu: f64) -> Option<(f64, f64, f64)> {
+    let half = 0.009;
+    let box_shape = format!(
+        "bodies.0.shape={{type=\"box\",min=[{m},{m}],max=[{h},{h}]}}",
+        m = -half,
+        h = half
+    );
+    let viscosity = format!("materials.0.viscosity={mu}");
+    let mut sim = Simulation::<2>::new(disc(0.01, 0.8, &[&box_shape, &viscosity])).unwrap();
+    let dx = sim.scene.dx;
+    let radius = drop_radius(&sim);
+    // Energy: the square's surface γ·8a per unit depth against the circle's 2πγR of the same
+    // area; nothing else feeds the flow, so its kinetic energy can never exceed the difference.
+    let excess = GAMMA * (8.0 * half - 2.0 * std::f64::consts::PI * radius);
+    let mut largest: f64 = 0.0;
+    while sim.t < sim.scene.time.t_end * (1.0 - 1e-12) {
+        if let Err(e) = sim.step_once() {
+            println!("square drop at μ = {mu}: stopped: {e}");
+            return None;
+        }
+        let energy = sim.particles.kinetic_energy(Kind::Fluid);
+        if energy > excess && largest <= excess {
+            println!(
+                "square drop at μ = {mu}: kinetic energy passes the excess surface energy at t = {:.3} s",
+                sim.t
+            );
+        }
+        largest = largest.max(energy);
+    }
+    let c = centre(&sim);
+    let parts = &sim.particles;
+    let radii: Vec<f64> = (0..parts.len())
+        .filter(|&a| parts.kind[a] == Kind::Fluid && parts.fluid.surface[a])
+        .map(|a| (parts.x[a] - c).norm())
+        .collect();
+    let (lo, hi) = radii
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    let p = inner_pressure(&sim, radius);
+    let out = (largest / excess, (hi - lo) / dx, p * radius / GAMMA - 1.0);
+    println!(
+        "square drop at μ = {mu}, 0.8 s: largest kinetic energy {:.3} of the excess surface energy {excess:.3e} J/m; surface radii {:.3}–{:.3} Δx (spread {:.3} Δx); inner p {p:.4} Pa against γ/R = {:.4} ({:+.2} %)",
+        out.0,
+        lo / dx,
+        hi / dx,
+        out.1,
+        GAMMA / radius,
+        100.0 * out.2
+    );
+    Some(out)
+}
+
+#[test]
+fn a_square_drop_relaxes_to_a_circle_at_the_laplace_pressure() {
+    // The square droplet of Adami, Hu & Adams (2010, §4.3) at Ohnesorge number 0.24: it becomes a
+    // circle of its area (surface particles within Δx/2 of one radius), at the Laplace pressure
+    // (5 %), and its kinetic energy stays below the surface energy it releases.
+    let (energy, spread, pressure) = square_drop(0.2).expect("the square drop ran");
+    assert!(energy < 1.0, "kinetic energy {energy} of the excess");
+    assert!(spread < 0.5, "spread {spread} dx");
+    assert!(pressure.abs() < 0.05, "pressure {pressure}");
+}
+
+#[test]
+#[ignore = "fails: at water's viscosity (Ohnesorge number 1e-3, the weld pool's regime) the square drop's kinetic energy passes all the surface energy it can release at 0.025 s (the surface condition does work it should not) and the drop breaks up; interior particles flagged free surface in the disordered drop (surface count 68 -> 88) become Dirichlet holes (p down to -110 Pa); a particle leaves the domain at 0.71 s"]
+fn a_square_water_drop_relaxes_without_gaining_energy() {
+    let (energy, _, pressure) = square_drop(1e-3).expect("the square water drop ran");
+    assert!(energy < 1.0, "kinetic energy {energy} of the excess");
+    assert!(pressure.abs() < 0.05, "pressure {pressure}");
 }
 
 #[test]
 fn a_drop_oscillates_at_lambs_frequency() {
     // The lattice disc is a staircase whose surface energy, released, stirs the drop at about the
-    // capillary speed: it is first let relax at the case's viscosity (0.5 s, still to 1e-3 of
-    // that speed, `a_still_drop_has_no_lasting_current`). Then water's viscosity (damping rate
+    // capillary speed: it is first let relax at the case's viscosity (0.5 s; at 0.8 s
+    // `a_still_drop_has_no_lasting_current` finds it still to 1e-3 of that speed). Then water's viscosity (damping rate
     // 2n(n − 1)ν/R² = 0.04 /s, negligible) and the n = 2 potential flow u = U (x, −y)/R with
     // U = 0.05 R ω, a 5 % deformation. Lamb (1932, §275, for a 2-D drop): ω² = n(n² − 1) γ/(ρR³).
     let radius: f64 = 0.01;
@@ -251,32 +351,50 @@ fn a_drop_oscillates_at_lambs_frequency() {
 
 #[test]
 fn still_water_with_surface_tension_stays_as_still() {
-    // A flat surface has no curvature: the halved tank_2d must meet the projection's still-water
-    // aims (issue 12: v_max ≤ 1e-3 √(gH), floor pressure within 1 % of ρg(H − Δx/2)).
-    let o: Vec<String> = [
-        "bodies.0.shape.max=[0.25,0.2]",
-        "bodies.1.shape.max=[0.25,0.3]",
-        "domain.max=[0.3,0.4]",
-        "time.t_end=0.5",
-        "fluid.surface_tension={coefficient=0.07}",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let flag = std::sync::atomic::AtomicBool::new(false);
-    let run =
+    // A flat surface has no curvature: the halved tank_2d with a steel's surface tension
+    // (γ = 2 N/m, above the welding scenes' 1.5 N/m; γ/Δx = 200 Pa, ten times the 1 % floor
+    // tolerance, so a curvature of 0.1/Δx anywhere on the surface would show) must meet the
+    // projection's still-water aims (issue 12: v_max ≤ 1e-3 √(gH), floor pressure within 1 % of
+    // ρg(H − Δx/2)), and its floor pressure must be that of the run without it, within 0.1 %.
+    let run = |tension: Option<f64>| {
+        let mut o: Vec<String> = [
+            "bodies.0.shape.max=[0.25,0.2]",
+            "bodies.1.shape.max=[0.25,0.3]",
+            "domain.max=[0.3,0.4]",
+            "time.t_end=0.5",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        if let Some(g) = tension {
+            o.push(format!("fluid.surface_tension={{coefficient={g}}}"));
+        }
+        let flag = std::sync::atomic::AtomicBool::new(false);
         isph::study::still_water::still_water::<2>(scene("cases/tank_2d.toml", &o), 0.05, &flag)
-            .expect("run");
-    let last = run.last();
+            .expect("run")
+    };
+    let (with, without) = (run(Some(2.0)), run(None));
+    let (last, plain) = (with.last(), without.last());
     println!(
-        "tank with γ = 0.07 N/m: v_max/√(gH) {:.2e} (peak {:.2e}), floor error {:+.3} %",
+        "tank with γ = 2 N/m: v_max/√(gH) {:.2e} (peak {:.2e}), floor error {:+.4} % (without: {:+.4} %)",
         last.speed_ratio,
-        run.peak_speed_ratio,
-        100.0 * last.floor_error
+        with.peak_speed_ratio,
+        100.0 * last.floor_error,
+        100.0 * plain.floor_error
     );
-    assert!(run.stopped.is_none(), "{:?}", run.stopped);
-    assert!(run.peak_speed_ratio < 1e-3, "peak {}", run.peak_speed_ratio);
+    assert!(with.stopped.is_none(), "{:?}", with.stopped);
+    assert!(
+        with.peak_speed_ratio < 1e-3,
+        "peak {}",
+        with.peak_speed_ratio
+    );
     assert!(last.floor_error.abs() < 0.01, "floor {}", last.floor_error);
+    assert!(
+        (last.floor_error - plain.floor_error).abs() < 1e-3,
+        "floor {} against {}",
+        last.floor_error,
+        plain.floor_error
+    );
 }
 
 #[test]
@@ -289,4 +407,9 @@ fn surface_tension_needs_the_projection() {
     }
     let o = ["fluid.surface_tension={coefficient=-1.0}".to_string()];
     assert!(Scene::load(&path, &o).is_err());
+    let o = ["fluid.free_surface=false".to_string()];
+    let err = Scene::load(&path, &o)
+        .expect_err("no free surface")
+        .to_string();
+    assert!(err.contains("surface_tension"), "{err}");
 }

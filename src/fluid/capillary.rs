@@ -15,8 +15,9 @@
 //! h(s) = c0 + g·s + ½ sᵀ H s over the tangent coordinates s; the principal curvatures are the
 //! eigenvalues of −I⁻¹ II with I = 1 + g gᵀ and II = H / √(1 + |g|²) (do Carmo 1976, §3-3). κ has
 //! no smoothing length in it, unlike ∇·n; the quadratic misses a circle's quartic term κ³s⁴/8, so
-//! its error is second order in Δx/R: +1.05 (Δx/R)² on the five points of a surface row (the
-//! tests' `fit_bound`), which is most of the Laplace tests' error (+1.8 % at R = 8 Δx).
+//! its error is second order in Δx/R: +1.05 (Δx/R)² on five points of a circle one spacing apart
+//! (weights 1/(1 + |i|), the unit tests), of the size of the Laplace tests' error (+1.8 % at
+//! R = 8 Δx, +0.2 % at 16 Δx).
 //!
 //! **Where the interface is.** A body of particles of spacing Δx fills their cells, so its
 //! interface lies Δx/2 beyond the centres of its surface particles: each principal curvature is
@@ -24,16 +25,23 @@
 //! radius R filled on a lattice then has κ = 1/R, not 1/(R − Δx/2).
 //!
 //! **In time.** The curvature is that of the surface the particles' velocities at the start of
-//! the step lead to, x + Δt u, not of x: a semi-implicit capillary term in the spirit of Hysing
-//! (2006, §3), whose κ(x^{n+1}) ≈ κ(xⁿ) + Δt ∂κ/∂x·u adds a surface viscosity of order γΔt. With
-//! κ(xⁿ) the particle-scale capillary waves grow by the explicit scheme's error where the
-//! viscosity does not damp them: a relaxed 2-D water drop (R = 10 Δx, Ohnesorge number 1.2e-3)
-//! oscillating in its n = 2 mode blew up 0.5 s later at the capillary step limit, later at half
-//! and a quarter of that step; with the lead it keeps oscillating at Lamb's frequency.
+//! the step lead to, x + Δt u, not of x: an explicit extrapolation of κ to the end of the step,
+//! κ(xⁿ) + Δt ∂κ/∂x·u, which gives the capillary term the surface viscosity of order γΔt that
+//! Hysing's (2006, §3) semi-implicit treatment has. With κ(xⁿ) the particle-scale capillary waves
+//! grow where the viscosity does not damp them: a relaxed 2-D water drop (R = 10 Δx, Ohnesorge
+//! number 1.2e-3) oscillating in its n = 2 mode blew up 0.5 s later at the capillary step limit,
+//! later at half and a quarter of that step; with the lead it oscillates at Lamb's frequency
+//! (`tests/surface_tension.rs`, which runs that drop).
 //!
-//! Where too few surface particles surround a surface particle to fix the fit (an isolated
-//! droplet of a few particles, a thin jet seen edge-on), its curvature is unresolved: it gets no
-//! surface tension and is counted in the report.
+//! **What the fit takes.** The surface particles of the support whose normal has a positive
+//! component along n: where it has none the surface is no longer a graph over the tangent plane
+//! (the other face of a thin film or jet, another drop about to touch). A curvature is resolved
+//! when the fit is fixed and no concave principal radius is below a spacing, k Δx ≥ −1 (the
+//! interface's would be below Δx/2, finer than the particles can carry, and k/(1 + k Δx/2) would
+//! grow without bound); a convex one at a sharp corner stays, bounded by the offset to 2/Δx, since
+//! it is what rounds the corner. An unresolved surface particle (an isolated droplet of a few
+//! particles, a jet seen edge-on, a sharp notch) takes the kernel-weighted mean curvature of its
+//! resolved surface neighbours, or none without any; the report counts them.
 
 use super::Kind;
 use crate::operators::Pairs;
@@ -58,8 +66,8 @@ pub fn capillary_time_step(rho: f64, h: f64, gamma: f64) -> f64 {
 
 /// The interface curvature κ (sum of the principal curvatures, positive where the fluid is
 /// convex) at each free-surface fluid particle, of the surface the particles' velocities lead to
-/// in `dt` (module doc): `Some` where the fit is resolved, `None` elsewhere. `normal` are the
-/// outward surface normals, `volume` the particles' volumes (their spacing is V^(1/D)).
+/// in `dt` (module doc). `normal` are the outward surface normals, `volume` the particles'
+/// volumes (their spacing is V^(1/D)).
 pub fn interface_curvature<const D: usize>(
     parts: &Particles<D>,
     pairs: &Pairs<D>,
@@ -67,34 +75,75 @@ pub fn interface_curvature<const D: usize>(
     normal: &[Vector<D>],
     volume: &[f64],
     dt: f64,
-) -> Vec<Option<f64>> {
-    (0..parts.len())
+) -> Curvature {
+    let fitted: Vec<Option<f64>> = (0..parts.len())
         .into_par_iter()
         .with_min_len(256)
         .map(|a| {
-            if !surface[a] || parts.kind[a] != Kind::Fluid || normal[a].norm() == 0.0 {
+            if !is_surface(parts, surface, normal, a) {
                 return None;
             }
             let spacing = volume[a].powf(1.0 / D as f64);
             let mut points = vec![(Vector::<D>::zeros(), pairs.kernel.w(0.0))];
-            // Where the step's start velocities lead the surface particles in Δt (module doc).
+            // Where the step's start velocities lead the surface particles in Δt (module doc),
+            // those on the same sheet of the surface only.
             pairs.for_each_term(a, |b, t| {
-                if surface[b] && parts.kind[b] == Kind::Fluid {
+                if is_surface(parts, surface, normal, b) && normal[b].dot(&normal[a]) > 0.0 {
                     points.push((-t.r_ab + (parts.v[b] - parts.v[a]) * dt, t.w));
                 }
             });
             let curvatures = principal_curvatures(&points, &normal[a], spacing)?;
-            // Each principal curvature moved to the interface Δx/2 beyond the particle centres.
+            if curvatures.iter().any(|&k| k * spacing < -1.0) {
+                return None;
+            }
+            // Each principal curvature moved to the interface Δx/2 beyond the particle centres:
+            // 1 + k Δx/2 ≥ 1/2, and a convex one is at most 2/Δx however sharp the corner.
             let offset = 0.5 * spacing;
-            curvatures
-                .iter()
-                .map(|&k| {
-                    let stretch = 1.0 + k * offset;
-                    (stretch > 0.0).then(|| k / stretch)
-                })
-                .sum::<Option<f64>>()
+            Some(curvatures.iter().map(|&k| k / (1.0 + k * offset)).sum())
         })
-        .collect()
+        .collect();
+    let unresolved = (0..parts.len())
+        .filter(|&a| fitted[a].is_none() && is_surface(parts, surface, normal, a))
+        .count();
+    // Unresolved surface particles: the kernel-weighted mean of their resolved neighbours.
+    let kappa = (0..parts.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|a| {
+            if fitted[a].is_some() || !is_surface(parts, surface, normal, a) {
+                return fitted[a];
+            }
+            let (mut sum, mut weight) = (0.0, 0.0);
+            pairs.for_each_term(a, |b, t| {
+                if let Some(k) = fitted[b] {
+                    sum += t.w * k;
+                    weight += t.w;
+                }
+            });
+            (weight > 0.0).then(|| sum / weight)
+        })
+        .collect();
+    Curvature { kappa, unresolved }
+}
+
+/// The curvature of the free surface ([`interface_curvature`]).
+#[derive(Debug, Clone)]
+pub struct Curvature {
+    /// κ at each particle: `Some` at a surface particle whose fit is resolved or whose resolved
+    /// surface neighbours give it, `None` elsewhere.
+    pub kappa: Vec<Option<f64>>,
+    /// Surface particles whose own fit was unresolved (module doc).
+    pub unresolved: usize,
+}
+
+/// Whether particle `a` is a free-surface fluid particle with a normal.
+fn is_surface<const D: usize>(
+    parts: &Particles<D>,
+    surface: &[bool],
+    normal: &[Vector<D>],
+    a: usize,
+) -> bool {
+    surface[a] && parts.kind[a] == Kind::Fluid && normal[a].norm() > 0.0
 }
 
 /// The D − 1 principal curvatures (positive where convex along the outward normal `n`) of the
@@ -219,7 +268,7 @@ mod tests {
 
     /// The fit's bound: a quadratic height function misses the circle's quartic term
     /// κ³s⁴/8 (z = R − √(R² − s²), Taylor), so κ is second order in the points' spacing d:
-    /// |κR − 1| ≤ 2 (d/R)², at R = 8 d a quarter of the Laplace test's 5 % (welding_scenes.md G11).
+    /// |κR − 1| ≤ 2 (d/R)², 3.1 % at R = 8 d, inside the Laplace test's 5 % (welding_scenes.md G11).
     fn fit_bound(radius: f64, spacing: f64) -> f64 {
         2.0 * (spacing / radius).powi(2)
     }

@@ -46,8 +46,9 @@ pub struct ProjectionReport {
     pub wall_solve_setup_s: f64,
     pub wall_solve_factor_s: f64,
     pub wall_rest_s: f64,
-    /// Free-surface particles whose curvature was not resolved, so that surface tension left them
-    /// at the pressure loads' value ([`super::capillary`]; absent without surface tension).
+    /// Free-surface particles whose own curvature fit was unresolved: they take their resolved
+    /// neighbours' mean, or no surface tension without any ([`super::capillary`]; absent without
+    /// surface tension).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub curvature_unresolved: Option<usize>,
 }
@@ -322,8 +323,7 @@ impl Projection {
                 super::capillary::interface_curvature(parts, pairs, &surface, &normal, &volume, dt);
             (t.coefficient, curvature)
         });
-        let (surface_pressure, curvature_unresolved) =
-            surface_pressure(parts, loads, &surface, tension);
+        let (surface_pressure, curvature_unresolved) = surface_pressure(parts, loads, tension);
         let t_pre = t_pre + t_surface.elapsed().as_secs_f64();
 
         let t0 = Instant::now();
@@ -363,32 +363,22 @@ impl Projection {
 }
 
 /// The Dirichlet value of each free-surface row: the pressure loads' surface pressure plus, with
-/// surface tension (its coefficient γ and each particle's curvature κ), the Young–Laplace
-/// pressure γκ ([`super::capillary`]); and the count of surface particles whose curvature was
+/// surface tension (its coefficient γ and the surface's curvature κ), the Young–Laplace pressure
+/// γκ ([`super::capillary`]); and the count of surface particles whose own curvature fit was
 /// unresolved (None without surface tension).
 fn surface_pressure<const D: usize>(
     parts: &Particles<D>,
     loads: &Loads<D>,
-    surface: &[bool],
-    tension: Option<(f64, Vec<Option<f64>>)>,
+    tension: Option<(f64, super::capillary::Curvature)>,
 ) -> (Vec<f64>, Option<usize>) {
     let Some((gamma, curvature)) = tension else {
         return (loads.surface_pressure.clone(), None);
     };
-    let mut unresolved = 0;
     let pressure = (0..parts.len())
         .map(|a| {
             let load = loads.surface_pressure.get(a).copied().unwrap_or(0.0);
-            match curvature[a] {
-                Some(k) => load + gamma * k,
-                None => {
-                    if surface[a] && parts.kind[a] == crate::particles::Kind::Fluid {
-                        unresolved += 1;
-                    }
-                    load
-                }
-            }
+            curvature.kappa[a].map_or(load, |k| load + gamma * k)
         })
         .collect();
-    (pressure, Some(unresolved))
+    (pressure, Some(curvature.unresolved))
 }
