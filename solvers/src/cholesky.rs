@@ -3,16 +3,17 @@
 use crate::{AnalysisKey, LinearSolver, SolveError, SolveStats, check_input, relative_residual};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Par, Side};
 use sprs::CsMat;
 use std::time::Instant;
 
-/// faer sparse LLᵀ (AMD ordering unless [`LinearSolver::set_ordering`] gave one, simplicial or
-/// supernodal as faer chooses). A CSR symmetric matrix
+/// faer sparse LLᵀ (AMD ordering unless [`LinearSolver::set_ordering`] gave one), supernodal. A CSR symmetric matrix
 /// is read as the CSC of the same matrix; only its lower triangle is used.
 ///
 /// The numeric factorisation and the solve run sequentially unless [`Cholesky::parallel`]: on the
@@ -133,7 +134,15 @@ impl LinearSolver for Cholesky {
                 Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
                 None => SymmetricOrdering::Amd,
             };
-            let sym = factorize_symbolic_cholesky(view, Side::Lower, order, Default::default())
+            // Always supernodal: faer's default picks the simplicial factor when the flop count per
+            // factor entry is low, which the dam break's splashed late systems are (≈ 60 entries
+            // per column): there it took 20-23 ms per factor against 5-6 ms supernodal, and its
+            // symbolic analysis 5 ms against 2 ms (5.3·10³ unknowns, nested-dissection order).
+            let params = CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            };
+            let sym = factorize_symbolic_cholesky(view, Side::Lower, order, params)
                 .map_err(|e| backend(&e))?;
             self.cached = Some((col_ptr.to_vec(), row_idx.to_vec(), sym));
             self.analysed_with = chosen.map(|(fwd, _)| fwd);
