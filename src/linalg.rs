@@ -39,6 +39,11 @@ impl SolverKind {
         SolverKind::PcgAmg,
     ];
 
+    /// The fixed solver called `name` (as [`SolverKind::name`] writes it).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     /// The name a scene and the command line use (`cholesky`, `pcg-amg`, …).
     pub fn name(self) -> &'static str {
         match self {
@@ -332,6 +337,17 @@ mod tests {
             0.0
         });
         rows.into_matrix().0
+    }
+
+    #[test]
+    fn every_solver_is_found_by_its_name_and_nothing_else() {
+        for kind in SolverKind::ALL {
+            assert_eq!(SolverKind::from_name(kind.name()), Some(kind));
+        }
+        // `auto` is not a fixed solver, and names are exact.
+        for name in ["auto", "Cholesky", "pcg", ""] {
+            assert_eq!(SolverKind::from_name(name), None, "{name}");
+        }
     }
 
     #[test]

@@ -169,6 +169,10 @@ enum Cmd {
         /// bench/peer/pyamg_ppe.sh).
         #[arg(long)]
         export: Option<PathBuf>,
+        /// `dam-break`: the solvers to run after Cholesky, the baseline, comma-separated (default
+        /// every solver).
+        #[arg(long, value_delimiter = ',')]
+        solver: Vec<String>,
     },
 }
 
@@ -287,11 +291,23 @@ fn dispatch(cli: Cli) -> Result<()> {
             what,
             max_exp,
             export,
+            solver,
         } => {
             if cfg!(debug_assertions) {
                 eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
             }
-            isph::bench::tables::table(&what, max_exp, export.as_deref(), &mut |line| {
+            let solvers = if solver.is_empty() {
+                isph::linalg::SolverKind::ALL.to_vec()
+            } else {
+                solver
+                    .iter()
+                    .map(|name| {
+                        isph::linalg::SolverKind::from_name(name)
+                            .ok_or_else(|| anyhow::anyhow!("unknown solver `{name}`"))
+                    })
+                    .collect::<anyhow::Result<Vec<_>>>()?
+            };
+            isph::bench::tables::table(&what, max_exp, export.as_deref(), &solvers, &mut |line| {
                 println!("{line}")
             })?;
             Ok(())

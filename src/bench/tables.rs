@@ -17,11 +17,12 @@ macro_rules! emit {
 /// The markdown table of benchmark `what` (`ppe`, `dem`, `thermal`, `dam-break`, `neighbours`)
 /// up to 10^`max_exp` particles, line by line to `out` as each row is measured. With `export`, the
 /// PPE benchmark also writes each system as Matrix Market files into that directory
-/// ([`export_system`]).
+/// ([`export_system`]). `dam-break` runs Cholesky (its baseline) and then each of `solvers`.
 pub fn table(
     what: &str,
     max_exp: u32,
     export: Option<&Path>,
+    solvers: &[SolverKind],
     out: &mut dyn FnMut(&str),
 ) -> Result<(), SimError> {
     if what == "ppe" {
@@ -149,16 +150,21 @@ pub fn table(
         let path = crate::study::project_path("cases/dam_break_2d_bench.toml");
         emit!(
             out,
-            "whole run of {} with each solver, {} threads",
+            "whole run of {} with each solver, {} threads; the step count moves by several per cent with round-off (the adaptive step follows a splash particle's speed), so compare ms per step; last column: ms per step over cholesky's",
             path.display(),
             rayon::current_num_threads()
         );
         emit!(
             out,
-            "| solver | steps | wall s | neighbours s | assembly s | solve s (symbolic, factor) | rest s |"
+            "| solver | steps | wall s | ms / step | neighbours s | assembly s | solve s (symbolic, factor) | rest s | vs cholesky |"
         );
-        emit!(out, "|---|---|---|---|---|---|---|");
-        for solver in SolverKind::ALL.map(SolverKind::name) {
+        emit!(out, "|---|---|---|---|---|---|---|---|---|");
+        // Cholesky first, the baseline of the last column, then the others asked for.
+        let mut kinds = vec![SolverKind::Cholesky];
+        kinds.extend(solvers.iter().filter(|&&k| k != SolverKind::Cholesky));
+        let mut baseline = None;
+        for kind in kinds {
+            let solver = kind.name();
             let scene = Scene::load(&path, &[format!("fluid.solver={solver}")])?;
             let mut sim = crate::sim::Simulation::<2>::new(scene)?;
             let t0 = Instant::now();
@@ -176,17 +182,20 @@ pub fn table(
                     sums[5] += p.wall_solve_factor_s;
                 }
             }
+            let wall = t0.elapsed().as_secs_f64();
+            let per_step = wall / sim.step.max(1) as f64 * 1e3;
+            let base = *baseline.get_or_insert(per_step);
             emit!(
                 out,
-                "| {solver} | {} | {:.2} | {:.2} | {:.2} | {:.2} ({:.2}, {:.2}) | {:.2} |",
+                "| {solver} | {} | {wall:.2} | {per_step:.2} | {:.2} | {:.2} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} |",
                 sim.step,
-                t0.elapsed().as_secs_f64(),
                 sums[0],
                 sums[1],
                 sums[2],
                 sums[4],
                 sums[5],
-                sums[3]
+                sums[3],
+                per_step / base
             );
         }
         return Ok(());
