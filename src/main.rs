@@ -296,6 +296,9 @@ fn dispatch(cli: Cli) -> Result<()> {
             if cfg!(debug_assertions) {
                 eprintln!("warning: debug build; benchmark figures need `cargo run --release`");
             }
+            if !solver.is_empty() && what != "dam-break" {
+                anyhow::bail!("--solver selects the solvers of `isph bench dam-break` only");
+            }
             let solvers = if solver.is_empty() {
                 isph::linalg::SolverKind::ALL.to_vec()
             } else {

@@ -13,8 +13,8 @@ use faer::{Conj, Par, Side};
 use sprs::CsMat;
 use std::time::Instant;
 
-/// faer sparse LLᵀ (AMD ordering unless [`LinearSolver::set_ordering`] gave one), supernodal. A CSR symmetric matrix
-/// is read as the CSC of the same matrix; only its lower triangle is used.
+/// faer sparse LLᵀ, supernodal (AMD ordering unless [`LinearSolver::set_ordering`] gave one). A
+/// CSR symmetric matrix is read as the CSC of the same matrix; only its lower triangle is used.
 ///
 /// The numeric factorisation and the solve run sequentially unless [`Cholesky::parallel`]: on the
 /// 2-core machines this project is measured on, faer's parallel factorisation made the PPE solve of
