@@ -7,6 +7,7 @@ use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::Vector;
 use nalgebra::SMatrix;
 use rayon::prelude::*;
+use std::f64::consts::PI;
 
 /// Everything an operator needs to visit the pairs of one step.
 #[derive(Clone, Copy)]
@@ -184,6 +185,59 @@ pub fn lattice_position_divergence<const D: usize>(kernel: &Kernel<D>, dx: f64) 
 /// Σ_b |∇_a W_ab|² over the ideal lattice (the site itself excluded, where ∇W = 0).
 pub fn lattice_gradient_square_sum<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
     lattice_sum::<D>(kernel, dx, |k, r| k.dw_dr(r).powi(2))
+}
+
+/// The largest eigenvalue of D⁻¹J on the ideal lattice, with J the Jacobian of the predicted
+/// density with respect to the pressure when the pressure force has the symmetric form, and D its
+/// diagonal. A pressure wave e^{ik·x} changes the predicted density by Δt² m²/ρ0² |g(k)|² per unit
+/// pressure, with g(k) = Σ_b sin(k·r_b) ∇W(r_b), and the diagonal is Δt² m²/ρ0² Σ_b |∇W(r_b)|²
+/// (Ihmsen et al. 2014, eq. 9 for a_ii), so the bound is max_k |g(k)|² / Σ_b |∇W(r_b)|² over the
+/// Brillouin zone. A relaxed Jacobi iteration on that system converges only if ω times this bound
+/// is below 2 (Saad 2003, §4.2.1): about 2.6 in 2-D and 4.2 in 3-D for the Wendland C2 kernel at
+/// h = 1.3 Δx, 2.8 for the cubic spline at h = Δx in 3-D.
+pub fn lattice_jacobi_bound<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
+    let n = (kernel.support() / dx).ceil() as i64 + 1;
+    let side = (2 * n + 1) as usize;
+    let mut sites: Vec<(Vector<D>, Vector<D>)> = Vec::new();
+    for m in 0..side.pow(D as u32) {
+        let (mut rest, mut r) = (m, Vector::<D>::zeros());
+        for d in 0..D {
+            r[d] = ((rest % side) as i64 - n) as f64 * dx;
+            rest /= side;
+        }
+        let len = r.norm();
+        if len > 0.0 && len < kernel.support() {
+            sites.push((r, r * (kernel.dw_dr(len) / len)));
+        }
+    }
+    let diagonal: f64 = sites.iter().map(|(_, g)| g.norm_squared()).sum();
+    let ratio = |k: &Vector<D>| {
+        let mut g = Vector::<D>::zeros();
+        for (r, grad) in &sites {
+            g += grad * k.dot(r).sin();
+        }
+        g.norm_squared() / diagonal
+    };
+    // |g(k)|² is even in each component of k (the lattice's reflections), so k ∈ [0, π/Δx]^D:
+    // a grid search, then three rounds of a finer grid around the best point.
+    let (mut best_k, mut best) = (Vector::<D>::zeros(), 0.0);
+    let (mut centre, mut step, mut points) = (Vector::<D>::zeros(), PI / dx / 32.0, 33usize);
+    for round in 0..4 {
+        let first = if round == 0 { 0.0 } else { -4.0 };
+        for m in 0..points.pow(D as u32) {
+            let (mut rest, mut k) = (m, centre);
+            for d in 0..D {
+                k[d] += (first + (rest % points) as f64) * step;
+                rest /= points;
+            }
+            let value = ratio(&k);
+            if value > best {
+                (best, best_k) = (value, k);
+            }
+        }
+        (centre, step, points) = (best_k, step / 4.0, 9);
+    }
+    best
 }
 
 fn lattice_sum<const D: usize>(

@@ -209,3 +209,46 @@ fn a_lifted_surface_row_settles_back() {
     assert!(left.abs() < 0.5 * lift, "{left} Δx of {lift} Δx left");
     assert!(largest <= lift * 1.01, "the lift grew to {largest} Δx");
 }
+
+/// The 3-D blow-up of `homogenise`, tested at its cause: its pressure loop is a relaxed Jacobi
+/// iteration, which converges only if ω λ < 2 for the largest eigenvalue λ of K J. With IISPH's
+/// ω = 0.5 taken as is and the Wendland kernel at h = 1.3 Δx, λ = 4.2 in 3-D (the lattice bound,
+/// checked in `tests/kernels_on_lattice.rs`): the loop hit its cap at the 3rd step of the still
+/// tank and the water left the tank at t = 0.023 s. A convergent iteration reaches any tolerance
+/// given iterations (its slowest, longest waves shrink by 1 − ω λ_min per iteration), a divergent one
+/// none; so with the cap raised to 1000 every step of the still tank's first 0.05 s (about 40
+/// steps) must stop on its tolerances, and no particle may be faster than the free-fall speed over
+/// one spacing, √(2 g Δx) (0.44 m/s).
+#[test]
+fn homogenise_loop_converges_on_the_3d_still_tank() {
+    use isph::fluid::SchemeDetails;
+    let mut sim = Simulation::<3>::new(scene(
+        "cases/tank_3d.toml",
+        &["fluid.scheme=\"homogenise\"", "fluid.max_iterations=1000"],
+    ))
+    .unwrap();
+    let mut steps = 0;
+    while sim.t < 0.05 {
+        let record = sim.step_once().expect("step");
+        steps += 1;
+        let fluid = record.fluid.expect("fluid report");
+        let Some(SchemeDetails::Homogenise(loop_report)) = fluid.details else {
+            panic!("not a homogenise report");
+        };
+        assert!(
+            loop_report.homogenise_converged,
+            "step {steps} at t = {}: loop hit its cap, predicted compression mean {:e}, max {:e}",
+            record.t, loop_report.predicted_compression_mean, loop_report.predicted_compression_max
+        );
+    }
+    let p = &sim.particles;
+    let v_max = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| p.v[i].norm())
+        .fold(0.0, f64::max);
+    println!(
+        "3-D tank, homogenise: {steps} steps to t = {:.3} s, v_max {v_max:.3e} m/s",
+        sim.t
+    );
+    assert!(v_max < (2.0 * 9.81 * 0.01f64).sqrt(), "v_max {v_max}");
+}

@@ -95,3 +95,97 @@ fn lattice_error_falls_with_wider_support() {
         assert!(w.0 < 0.15 * c.0 && w.1 < 0.15 * c.1, "{w:?} vs {c:?}");
     }
 }
+
+/// The largest eigenvalue of D⁻¹J on a periodic lattice of `side`^D sites, by power iteration on
+/// the pair sums themselves: J p = −δρ, the change of summation density when every particle moves
+/// by a = −Σ_b (p_a + p_b) ∇_a W_ab (the symmetric pressure force, unit mass, density and Δt), and
+/// D = Σ_b |∇_a W_ab|², its diagonal on the lattice.
+fn periodic_jacobi_eigenvalue<const D: usize>(kind: KernelKind, side: usize) -> f64 {
+    let dx = 0.1;
+    let k = Kernel::<D>::new(kind, 1.3 * dx);
+    let x: Vec<SVector<f64, D>> = (0..side.pow(D as u32))
+        .map(|m| {
+            let (mut r, mut p) = (m, SVector::<f64, D>::zeros());
+            for c in 0..D {
+                p[c] = ((r % side) as f64 + 0.5) * dx;
+                r /= side;
+            }
+            p
+        })
+        .collect();
+    let dom = Domain {
+        min: SVector::<f64, D>::zeros(),
+        max: SVector::<f64, D>::from_element(side as f64 * dx),
+        periodic: [true; D],
+    };
+    let nl = NeighbourList::build(&x, k.support(), &dom);
+    let grad = |a: usize, b: usize| {
+        let r_ab = dom.displacement(&x[a], &x[b]);
+        k.grad(&r_ab, r_ab.norm())
+    };
+    let n = x.len();
+    let diagonal: f64 = nl
+        .of(0)
+        .iter()
+        .map(|&b| grad(0, b as usize).norm_squared())
+        .sum();
+    let apply = |p: &[f64]| -> Vec<f64> {
+        let accel: Vec<SVector<f64, D>> = (0..n)
+            .map(|a| {
+                nl.of(a)
+                    .iter()
+                    .map(|&b| -grad(a, b as usize) * (p[a] + p[b as usize]))
+                    .sum()
+            })
+            .collect();
+        (0..n)
+            .map(|a| {
+                let drho: f64 = nl
+                    .of(a)
+                    .iter()
+                    .map(|&b| grad(a, b as usize).dot(&(accel[a] - accel[b as usize])))
+                    .sum();
+                -drho / diagonal
+            })
+            .collect()
+    };
+    // A start with every wave in it; J is symmetric here, so the Rayleigh quotient converges.
+    let mut p: Vec<f64> = (0..n).map(|a| ((a * 7919) % 101) as f64 - 50.0).collect();
+    let mut lambda = 0.0;
+    for _ in 0..200 {
+        let q = apply(&p);
+        let pp: f64 = p.iter().map(|v| v * v).sum();
+        lambda = p.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>() / pp;
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        p = q.iter().map(|v| v / norm).collect();
+    }
+    lambda
+}
+
+#[test]
+fn jacobi_bound_is_the_lattice_spectrum() {
+    // The homogenising loop's relaxation is scaled by 2/λ with λ from the Fourier formula
+    // (operators::lattice_jacobi_bound); a periodic lattice, brute force, must find the same top
+    // eigenvalue. Its wave numbers are multiples of 2π/(side Δx), so it may sit a little below the
+    // supremum over the Brillouin zone (at most 3 % at these sizes), never above it.
+    for kind in [KernelKind::WendlandC2, KernelKind::CubicSpline] {
+        let bound_2 = isph::operators::lattice_jacobi_bound(&Kernel::<2>::new(kind, 0.13), 0.1);
+        let bound_3 = isph::operators::lattice_jacobi_bound(&Kernel::<3>::new(kind, 0.13), 0.1);
+        let brute_2 = periodic_jacobi_eigenvalue::<2>(kind, 32);
+        let brute_3 = periodic_jacobi_eigenvalue::<3>(kind, 16);
+        println!(
+            "{kind:?}: 2-D bound {bound_2:.4}, lattice {brute_2:.4}; 3-D {bound_3:.4}, {brute_3:.4}"
+        );
+        for (bound, brute) in [(bound_2, brute_2), (bound_3, brute_3)] {
+            assert!(
+                brute <= bound * (1.0 + 1e-9) && brute >= 0.97 * bound,
+                "{brute} vs {bound}"
+            );
+        }
+    }
+    // The case that made the bound necessary: Wendland C2 in 3-D exceeds 4, so IISPH's ω = 0.5
+    // (ω λ < 2 needed) diverges there.
+    let wendland_3 =
+        isph::operators::lattice_jacobi_bound(&Kernel::<3>::new(KernelKind::WendlandC2, 0.13), 0.1);
+    assert!(wendland_3 > 4.0, "{wendland_3}");
+}

@@ -30,7 +30,7 @@
 //!    p = 0 (a particle under pressure must sit at ρ0, one without may be rarefied) — are below
 //!    `density_tolerance` and `density_tolerance_max`, after at least one update, or at
 //!    `max_iterations` (reported: `homogenise_converged = false`);
-//! 4. p ← max(0, p + ω K_a ρ0 e_a). The free surface needs no flag: its particles are rarefied
+//! 4. p ← max(0, p + ω ω_J K_a ρ0 e_a). The free surface needs no flag: its particles are rarefied
 //!    and the clamp keeps them at p = 0 (Ihmsen et al. 2014); holding the flagged ones at 0
 //!    instead leaves their density uncontrolled, and the row below throws them off.
 //!
@@ -42,6 +42,16 @@
 //! gradient factor); it is PCISPH's δ (their eq. 8) written per particle. The denominator is held
 //! at no less than its ideal-lattice value, so a particle with few neighbours is not given an
 //! unbounded stiffness.
+//!
+//! **Relaxation.** Linearised, step 4 is a relaxed Jacobi iteration on J p = e, which converges only
+//! if its step times the largest eigenvalue λ of K J is below 2. On the ideal lattice λ is
+//! [`crate::operators::lattice_jacobi_bound`]: 2.6 in 2-D and 4.2 in 3-D for the Wendland kernel at
+//! h = 1.3 Δx. IISPH's ω = 0.5 (Ihmsen et al. 2014) assumes the small support of its cubic spline
+//! (λ ≈ 2.8 in 3-D at h = Δx); with the wider support here it diverges in 3-D (the still tank of
+//! `tank_3d` blew up at t = 0.023 s). So the scene's `relaxation` ω is a fraction of the lattice's
+//! stability limit ω_J = 2/λ. The default 0.65 is the step this loop was validated with in 2-D
+//! (0.5 there); in 3-D it is 0.31, where the lattice's worst wave shrinks by 0.3 per iteration and
+//! a disorder that raises λ by half is still convergent.
 
 use super::scheme::PressureScheme;
 use super::spec::FluidSpec;
@@ -72,8 +82,10 @@ pub struct Homogenise {
     tolerance_max: f64,
     /// Iteration cap.
     max_iterations: usize,
-    /// Relaxation ω of the pressure update.
+    /// Relaxation ω of the pressure update, as a fraction of `jacobi_limit`.
     relaxation: f64,
+    /// ω_J = 2/λ, the relaxed Jacobi iteration's stability limit on the ideal lattice (module doc).
+    jacobi_limit: f64,
     /// Σ_b |∇_a W_ab|² on the ideal lattice (floor of the stiffness denominator).
     lattice_gradient_square: f64,
     /// The first step's hydrostatic warm start has been made.
@@ -100,6 +112,7 @@ impl Homogenise {
                 .unwrap_or(10.0 * spec.density_tolerance),
             max_iterations: spec.max_iterations.unwrap_or(100),
             relaxation: spec.relaxation,
+            jacobi_limit: 2.0 / crate::operators::lattice_jacobi_bound(kernel, dx),
             lattice_gradient_square: crate::operators::lattice_gradient_square_sum(kernel, dx),
             initialised: false,
         }
@@ -124,11 +137,11 @@ impl Homogenise {
                 "must be in [density_tolerance, 1)",
             ));
         }
-        if !(spec.relaxation > 0.0 && spec.relaxation <= 1.0) {
+        if !(spec.relaxation > 0.0 && spec.relaxation < 1.0) {
             return Err(SceneError::invalid(
                 "fluid.relaxation",
                 spec.relaxation,
-                "must be in (0, 1]",
+                "must be in (0, 1): a fraction of the lattice's Jacobi stability limit",
             ));
         }
         Ok(())
@@ -193,7 +206,7 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
             .collect();
         let (tol_mean, tol_max) = (self.tolerance_mean, self.tolerance_max);
         let cap = self.max_iterations;
-        let omega = self.relaxation;
+        let omega = self.relaxation * self.jacobi_limit;
         let mut iterations = 0;
         let (mut accel, mut err_mean, mut err_max, mut converged);
         loop {
@@ -261,7 +274,7 @@ impl<const D: usize> PressureScheme<D> for Homogenise {
             if (converged && iterations >= MIN_ITERATIONS) || iterations >= cap {
                 break;
             }
-            // p ← max(0, p + ω K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
+            // p ← max(0, p + ω ω_J K ρ0 e) (Solenthaler & Pajarola 2009, eq. 8; Ihmsen et al. 2014, eq. 15).
             for a in 0..n {
                 if parts.kind[a] == Kind::Fluid {
                     p[a] =

@@ -94,7 +94,7 @@ fn default_density_tolerance() -> f64 {
     1e-4
 }
 fn default_relaxation() -> f64 {
-    0.5
+    0.65
 }
 fn default_density_diffusion() -> f64 {
     0.1
@@ -133,7 +133,8 @@ pub struct FluidSpec {
     /// `homogenise`: … and the largest is below this (default 10 × `density_tolerance`).
     #[serde(default)]
     pub density_tolerance_max: Option<f64>,
-    /// `homogenise`: relaxation ω of the pressure update, in (0, 1].
+    /// `homogenise`: relaxation ω of the pressure update as a fraction of the relaxed Jacobi
+    /// iteration's stability limit on the ideal lattice, in (0, 1) (default 0.65: ω = 0.5 in 2-D).
     #[serde(default = "default_relaxation")]
     pub relaxation: f64,
     /// `wcsph`: speed of sound c0 [m/s] (default 10 × the scene's reference speed, Mach 0.1).
