@@ -2,7 +2,7 @@
 //! case in a smoke run (still water for every scheme is in `free_surface.rs`). The projection's
 //! own, tighter tests are in `fluid_ppe.rs`; the bounds here are per scheme and each says why.
 
-use isph::scene::Scene;
+use isph::scene::{Scene, Shape};
 use isph::sim::{Discard, Simulation, Status};
 use isph::study::compare;
 use std::path::Path;
@@ -107,9 +107,11 @@ fn every_case_runs_its_first_steps() {
         .collect();
     files.sort();
     assert!(files.len() >= 15, "{} cases", files.len());
+    let inputs = tempfile::tempdir().unwrap();
     for path in files {
-        let s = Scene::load(&path, &["time.max_steps=10".to_string()])
+        let mut s = Scene::load(&path, &["time.max_steps=10".to_string()])
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        start_frames_from_their_cases(&mut s, inputs.path());
         let flag = AtomicBool::new(false);
         let out = match s.dim {
             2 => Simulation::<2>::new(s).unwrap().run(&mut Discard, &flag),
@@ -117,5 +119,29 @@ fn every_case_runs_its_first_steps() {
         }
         .unwrap();
         assert_eq!(out.status, Status::Completed, "{}", path.display());
+    }
+}
+
+/// A case whose body starts from the frame of another case's run (`shape = { type = "frame", file
+/// = "X.mcap" }`, README "Settle, then weld") names that run file, which a clean checkout does not
+/// have: it is made here by ten steps of `cases/X.toml` into `dir`, and the body reads that.
+fn start_frames_from_their_cases(scene: &mut Scene, dir: &Path) {
+    for body in &mut scene.bodies {
+        if let Shape::Frame { file, .. } = &mut body.shape {
+            let run = Path::new(file.as_str());
+            if run.exists() {
+                continue;
+            }
+            let stem = run.file_stem().expect("a run file name");
+            let case = root().join("cases").join(stem).with_extension("toml");
+            let source = Scene::load(&case, &["time.max_steps=10".to_string()])
+                .unwrap_or_else(|e| panic!("{} for {}: {e}", case.display(), run.display()));
+            let out = dir.join(run.file_name().expect("a run file name"));
+            if !out.exists() {
+                isph::run::run_to_file(source, &out, &mut Discard, &AtomicBool::new(false))
+                    .unwrap_or_else(|e| panic!("{}: {e}", case.display()));
+            }
+            *file = out.to_string_lossy().into_owned();
+        }
     }
 }
