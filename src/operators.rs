@@ -196,20 +196,12 @@ pub fn lattice_gradient_square_sum<const D: usize>(kernel: &Kernel<D>, dx: f64) 
 /// is below 2 (Saad 2003, §4.2.1): about 2.6 in 2-D and 4.2 in 3-D for the Wendland C2 kernel at
 /// h = 1.3 Δx, 2.8 for the cubic spline at h = Δx in 3-D.
 pub fn lattice_jacobi_bound<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 {
-    let n = (kernel.support() / dx).ceil() as i64 + 1;
-    let side = (2 * n + 1) as usize;
-    let mut sites: Vec<(Vector<D>, Vector<D>)> = Vec::new();
-    for m in 0..side.pow(D as u32) {
-        let (mut rest, mut r) = (m, Vector::<D>::zeros());
-        for d in 0..D {
-            r[d] = ((rest % side) as i64 - n) as f64 * dx;
-            rest /= side;
-        }
-        let len = r.norm();
-        if len > 0.0 && len < kernel.support() {
-            sites.push((r, r * (kernel.dw_dr(len) / len)));
-        }
-    }
+    let sites: Vec<(Vector<D>, Vector<D>)> = lattice_offsets(kernel, dx)
+        .filter_map(|r| {
+            let len = r.norm();
+            (len > 0.0 && len < kernel.support()).then(|| (r, r * (kernel.dw_dr(len) / len)))
+        })
+        .collect();
     let diagonal: f64 = sites.iter().map(|(_, g)| g.norm_squared()).sum();
     let ratio = |k: &Vector<D>| {
         let mut g = Vector::<D>::zeros();
@@ -225,11 +217,8 @@ pub fn lattice_jacobi_bound<const D: usize>(kernel: &Kernel<D>, dx: f64) -> f64 
     for round in 0..4 {
         let first = if round == 0 { 0.0 } else { -4.0 };
         for m in 0..points.pow(D as u32) {
-            let (mut rest, mut k) = (m, centre);
-            for d in 0..D {
-                k[d] += (first + (rest % points) as f64) * step;
-                rest /= points;
-            }
+            let digits = grid_digits::<D>(m, points);
+            let k = centre + Vector::<D>::from_fn(|d, _| (first + digits[d] as f64) * step);
             let value = ratio(&k);
             if value > best {
                 (best, best_k) = (value, k);
@@ -245,20 +234,30 @@ fn lattice_sum<const D: usize>(
     dx: f64,
     f: impl Fn(&Kernel<D>, f64) -> f64,
 ) -> f64 {
-    let n = (kernel.support() / dx).ceil() as i64 + 1;
-    let side = (2 * n + 1) as usize;
-    let mut s = 0.0;
-    for m in 0..side.pow(D as u32) {
-        let mut r = m;
-        let mut d2 = 0.0;
-        for _ in 0..D {
-            let i = (r % side) as i64 - n;
-            r /= side;
-            d2 += (i as f64 * dx).powi(2);
-        }
-        s += f(kernel, d2.sqrt());
-    }
-    s
+    lattice_offsets(kernel, dx)
+        .map(|r| f(kernel, r.iter().fold(0.0, |d2, c| d2 + c * c).sqrt()))
+        .fold(0.0, |s, v| s + v)
+}
+
+/// The offsets x_b − x_a of the ideal lattice's sites in the cube of half-width support + Δx
+/// around a site, the site itself included.
+fn lattice_offsets<const D: usize>(kernel: &Kernel<D>, dx: f64) -> impl Iterator<Item = Vector<D>> {
+    let n = (kernel.support() / dx).ceil() as usize + 1;
+    let side = 2 * n + 1;
+    (0..side.pow(D as u32)).map(move |m| {
+        let digits = grid_digits::<D>(m, side);
+        Vector::<D>::from_fn(|d, _| (digits[d] as f64 - n as f64) * dx)
+    })
+}
+
+/// The D digits of `m` in base `base`, least significant first: point m of a base^D grid.
+fn grid_digits<const D: usize>(m: usize, base: usize) -> [usize; D] {
+    let mut rest = m;
+    std::array::from_fn(|_| {
+        let digit = rest % base;
+        rest /= base;
+        digit
+    })
 }
 
 /// Σ_b V_b r² (−F_ab) / D over the ideal lattice, with F_ab the Brookshaw factor

@@ -250,5 +250,6 @@ fn homogenise_loop_converges_on_the_3d_still_tank() {
         "3-D tank, homogenise: {steps} steps to t = {:.3} s, v_max {v_max:.3e} m/s",
         sim.t
     );
-    assert!(v_max < (2.0 * 9.81 * 0.01f64).sqrt(), "v_max {v_max}");
+    let free_fall = (2.0 * 9.81 * sim.scene.dx).sqrt();
+    assert!(v_max < free_fall, "v_max {v_max}, bound {free_fall}");
 }
