@@ -376,3 +376,133 @@ power = 1e8
 body = "powder"
 initial = 300.0
 "#;
+
+/// A 3-D box of still water (no gravity, 7³ particles) at 300 K with one particle at its centre at
+/// 400 K: a fluid particle, or a resolved grain of the same mass and volume (d = Δx (6/π)^⅓, the
+/// sphere of the lattice cell). `grain` makes the centre particle a grain.
+fn warm_centre(grain: bool) -> Scene {
+    let centre_kind = if grain { "grain" } else { "fluid" };
+    let text = format!(
+        r#"
+name = "warm_centre_3d"
+dim = 3
+dx = 0.001
+h_over_dx = 1.3
+gravity = [0.0, 0.0, 0.0]
+[domain]
+min = [-0.004, -0.004, -0.004]
+max = [0.011, 0.011, 0.011]
+[time]
+t_end = 0.02
+dt = 1e-3
+output_interval = 0.02
+start_after_melted = 1000000   # hold the motion: the two runs then conduct on the same positions
+[[materials]]
+name = "water"
+density = 1000.0
+viscosity = 1e-3
+[[materials]]
+name = "bead"
+density = 1000.0
+[[bodies]]
+name = "tank"
+kind = "wall"
+material = "water"
+shape = {{ type = "container", min = [0.0, 0.0, 0.0], max = [0.007, 0.007, 0.007], layers = 3 }}
+[[bodies]]
+name = "water"
+kind = "fluid"
+material = "water"
+shape = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.007, 0.007, 0.007] }}
+exclude = [{{ type = "box", min = [0.003, 0.003, 0.003], max = [0.004, 0.004, 0.004] }}]
+[[bodies]]
+name = "centre"
+kind = "{centre_kind}"
+material = "bead"
+shape = {{ type = "box", min = [0.003, 0.003, 0.003], max = [0.004, 0.004, 0.004] }}
+[fluid]
+scheme = "ppe"
+solver = "cholesky"
+grains = "resolved"
+[dem]
+[[dem.materials]]
+material = "bead"
+diameter = 0.0012407009817988
+stiffness = 1000.0
+restitution = 0.5
+friction = 0.1
+[thermal]
+solver = "cholesky"
+[[thermal.materials]]
+material = "water"
+conductivity = 0.6
+specific_heat = 4000.0
+[[thermal.materials]]
+material = "bead"
+conductivity = 0.6
+specific_heat = 4000.0
+[[thermal.bodies]]
+body = "water"
+initial = 300.0
+[[thermal.bodies]]
+body = "tank"
+initial = 300.0
+[[thermal.bodies]]
+body = "centre"
+initial = 400.0
+"#
+    );
+    let scene = Scene::parse(&text, "warm_centre_3d", &[]).unwrap();
+    scene.validate().unwrap();
+    scene
+}
+
+/// A resolved grain (d ≈ Δx) is a particle of the melt's continuum, so it must exchange heat with
+/// the melt exactly as a melt particle in its place would (Komen et al. 2017, Eq. 4: the SPH
+/// conduction term between the flux's particles, whatever their state): same temperature history
+/// over 20 steps to 1e-9 relative, and the heat it gives up found in the water (energy
+/// conservation). With the unresolved closure (Nu = 2, H = 2π d k_f shared among the fluid
+/// neighbours) the histories differ.
+#[test]
+fn a_resolved_grain_conducts_to_the_melt_as_a_melt_particle_would() {
+    let history = |grain: bool| -> (Vec<f64>, f64, f64) {
+        let mut sim = Simulation::<3>::new(warm_centre(grain)).unwrap();
+        let centre = (0..sim.particles.len())
+            .find(|&a| sim.particles.thermal.temperature[a] > 350.0)
+            .unwrap();
+        let kind = sim.particles.kind[centre];
+        assert_eq!(kind == Kind::Grain, grain, "centre kind {kind:?}");
+        let mass = sim.particles.mass[centre];
+        let mut temperatures = Vec::new();
+        for _ in 0..20 {
+            sim.step_once().unwrap();
+            temperatures.push(sim.particles.thermal.temperature[centre]);
+        }
+        let water_heat: f64 = (0..sim.particles.len())
+            .filter(|&a| a != centre && sim.particles.thermal.active[a])
+            .map(|a| {
+                sim.particles.mass[a] * 4000.0 * (sim.particles.thermal.temperature[a] - 300.0)
+            })
+            .sum();
+        (temperatures, mass, water_heat)
+    };
+    let (as_fluid, fluid_mass, _) = history(false);
+    let (as_grain, grain_mass, water_heat) = history(true);
+    assert!(
+        (grain_mass / fluid_mass - 1.0).abs() < 1e-12,
+        "the grain's mass {grain_mass} is not the cell's {fluid_mass}"
+    );
+    for (k, (g, f)) in as_grain.iter().zip(&as_fluid).enumerate() {
+        assert!(
+            ((g - 300.0) / (f - 300.0) - 1.0).abs() < 1e-9,
+            "step {}: grain {g} K, fluid particle {f} K",
+            k + 1
+        );
+    }
+    let given = grain_mass * 4000.0 * (400.0 - as_grain[19]);
+    println!(
+        "after 20 ms: {:.6} K (as fluid {:.6} K); heat given {given:.4e} J, found in the water {water_heat:.4e} J",
+        as_grain[19], as_fluid[19]
+    );
+    assert!((water_heat / given - 1.0).abs() < 1e-9);
+}

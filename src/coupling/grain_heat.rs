@@ -129,9 +129,15 @@ impl GasGap {
 
 /// Pairs with a grain conduct as the DEM's spheres do (methods.md §5.4): a grain and a grain,
 /// wall or solid particle through their contact spot, H_c = 2 k̄ a with a = √(R* δ) (Batchelor &
-/// O'Brien 1977), and through the gas lens between them ([`gas_factor`]); a grain in a liquid at
-/// Nu = 2, h = Nu k_f / d over the sphere's area π d², shared among its fluid neighbours with
-/// weights V_f W_gf / Σ V_f W_gf (the same from both sides, so the pair stays symmetric).
+/// O'Brien 1977), and through the gas lens between them ([`gas_factor`]); an unresolved grain
+/// (d ≪ Δx) in a liquid at Nu = 2, h = Nu k_f / d over the sphere's area π d², shared among its
+/// fluid neighbours with weights V_f W_gf / Σ V_f W_gf (the same from both sides, so the pair
+/// stays symmetric). A resolved grain (`fluid.grains = "resolved"`, d ≈ Δx) and a fluid particle
+/// conduct as two SPH particles: Nu = 2 is the sub-grid closure of a sphere immersed in liquid
+/// all round. Fully immersed on the lattice it already conducts 2.3× the SPH continuum
+/// (`tests/melt_on_powder.rs`, first step); a grain touching one molten neighbour passes that
+/// neighbour all of 2π d k_f, which held the reduced flux-melting scene's melt front at the
+/// flux's melting point (issue 17).
 #[derive(Debug, Clone)]
 pub struct GrainHeat {
     /// The gas path (the contact radii are the DEM's, [`crate::particles::DemColumns`]).
@@ -247,6 +253,11 @@ impl<const D: usize> PairPaths<D> for GrainHeat {
             return None;
         }
         if (ka == Kind::Grain && kb == Kind::Fluid) || (ka == Kind::Fluid && kb == Kind::Grain) {
+            if parts.fluid.resolved_grains {
+                // A resolved grain (d ≈ Δx) is a particle of the melt's continuum: the pair
+                // conducts as SPH particles do (Komen et al. 2017, Eq. 4).
+                return None;
+            }
             // Grain in a liquid: h = Nu k_f / d over π d², Nu = 2 (Re ≪ 1).
             let (g, f) = if ka == Kind::Grain { (a, b) } else { (b, a) };
             let d = 2.0 * parts.dem.radius[g];

@@ -41,10 +41,11 @@
 //!   through G_ab.
 //!
 //! Grains (a scene with `[dem]`): a grain and a grain, wall or solid particle exchange heat through
-//! their contact spot and the gas lens between them ([`crate::coupling::grain_heat`]); a grain in a fluid
-//! (molten slag) at h = Nu k_f / d, Nu = 2 (a sphere in a still liquid; Ranz & Marshall 1952 at
-//! Re → 0), H = 2π d k_f shared among its fluid neighbours with weights V_f W_gf / Σ V_f W_gf;
-//! any other pair as SPH particles. Grains take no mirror ghosts. States of a phase-change material: powder (solid, `conductivity`), melt (f_l > 0,
+//! their contact spot and the gas lens between them ([`crate::coupling::grain_heat`]); an
+//! unresolved grain in a fluid (molten slag) at h = Nu k_f / d, Nu = 2 (a sphere in a still
+//! liquid; Ranz & Marshall 1952 at Re → 0), H = 2π d k_f shared among its fluid neighbours with
+//! weights V_f W_gf / Σ V_f W_gf; a resolved grain and a fluid particle, and any other pair, as
+//! SPH particles. Grains take no mirror ghosts. States of a phase-change material: powder (solid, `conductivity`), melt (f_l > 0,
 //! `liquid_conductivity`; with `[fluid]` a fully molten grain becomes a fluid particle) and, once a
 //! particle has been fully molten, re-solidified material (`resolidified_conductivity`).
 //!
