@@ -81,9 +81,16 @@ impl SolverKind {
 /// more than [`AutoSolver::COMPACT_ROW`] non-zeros per row (3-D stencils: a Cholesky factor of
 /// 1.6 × 10^4 unknowns already takes 9× AMG-PCG's time with AMD, 3-5× with the nested-dissection
 /// order; at 1.2 × 10^5 ninety times with AMD, and the order cuts the factor to 0.27 of that).
+/// Before either: a system whose Jacobi-scaled Gershgorin radius is at most
+/// [`AutoSolver::JACOBI_RADIUS`] ([`scaled_gershgorin_radius`]: an implicit thermal step whose
+/// heat capacity outweighs its conduction, such as grains at the DEM's step) goes to Jacobi-PCG,
+/// whose iterations that radius bounds whatever the size and the fill (a 3-D flux bed on its
+/// plate: 4.5 ms a solve against Cholesky's 164 ms).
 pub struct AutoSolver {
     direct: Cholesky,
     iterative: Pcg,
+    /// Jacobi-PCG for the strongly diagonally dominant systems.
+    jacobi: Pcg,
     /// The solver of the last system, for reports.
     last: &'static str,
 }
@@ -93,16 +100,29 @@ impl AutoSolver {
     pub const DIRECT_MAX: usize = 30_000;
     /// Most non-zeros per row of a compact (2-D) system; the 3-D PPE has about 70.
     pub const COMPACT_ROW: usize = 40;
+    /// Largest Jacobi-scaled Gershgorin radius r sent to Jacobi-PCG: the scaled matrix's condition
+    /// number is then at most κ = (1 + r)/(1 − r) = 9, so CG needs at most
+    /// ln(2/ε) / ln((√κ + 1)/(√κ − 1)) = 35 iterations to ε = 1e-10 in the energy norm (Saad 2003,
+    /// §6.11.3) — the cost of a few AMG V-cycles with their set-up, and no factor.
+    pub const JACOBI_RADIUS: f64 = 0.8;
 
     /// AMG-PCG with `tolerance` and `max_iterations` for the systems it takes.
     pub fn new(tolerance: f64, max_iterations: usize) -> Self {
         let mut iterative = Pcg::new(Preconditioner::Amg, tolerance);
         iterative.max_iterations = max_iterations;
+        let mut jacobi = Pcg::new(Preconditioner::Jacobi, tolerance);
+        jacobi.max_iterations = max_iterations;
         AutoSolver {
             direct: Cholesky::new(),
             iterative,
+            jacobi,
             last: "none",
         }
+    }
+
+    /// True when `a` goes to Jacobi-PCG.
+    pub fn jacobi_for(a: &CsMat<f64>) -> bool {
+        scaled_gershgorin_radius(a).is_some_and(|r| r <= Self::JACOBI_RADIUS)
     }
 
     /// True when `a` goes to the direct solver.
@@ -119,7 +139,10 @@ impl LinearSolver for AutoSolver {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<isph_solvers::SolveStats, isph_solvers::SolveError> {
-        if Self::direct_for(a) {
+        if Self::jacobi_for(a) {
+            self.last = "pcg-jacobi";
+            self.jacobi.solve(a, b, x)
+        } else if Self::direct_for(a) {
             self.last = "cholesky";
             self.direct.solve(a, b, x)
         } else {
@@ -137,7 +160,7 @@ impl LinearSolver for AutoSolver {
     }
 
     fn uses_ordering(&self, a: &CsMat<f64>) -> bool {
-        Self::direct_for(a)
+        !Self::jacobi_for(a) && Self::direct_for(a)
     }
 
     fn analysis_key(&self) -> Option<isph_solvers::AnalysisKey> {
@@ -147,6 +170,31 @@ impl LinearSolver for AutoSolver {
     fn prime_analysis(&mut self, key: isph_solvers::AnalysisKey) {
         self.direct.prime_analysis(key);
     }
+}
+
+/// The largest Gershgorin radius of the Jacobi-scaled matrix D^{-1/2} A D^{-1/2}, max_i Σ_{j≠i}
+/// |a_ij| / √(a_ii a_jj): its eigenvalues lie in [1 − r, 1 + r] (Gershgorin 1931), so for r < 1
+/// its condition number is at most (1 + r)/(1 − r). None when a diagonal entry is not positive.
+pub fn scaled_gershgorin_radius(a: &CsMat<f64>) -> Option<f64> {
+    let n = a.rows();
+    let mut diagonal = vec![0.0; n];
+    for (i, row) in a.outer_iterator().enumerate() {
+        diagonal[i] = row.get(i).copied().unwrap_or(0.0);
+    }
+    if diagonal.iter().any(|&d| !(d > 0.0)) {
+        return None;
+    }
+    let radius = a
+        .outer_iterator()
+        .enumerate()
+        .map(|(i, row)| {
+            row.iter()
+                .filter(|&(j, _)| j != i)
+                .map(|(j, v)| v.abs() / (diagonal[i] * diagonal[j]).sqrt())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    Some(radius)
 }
 
 /// Rows per parallel task of a [`CsrAssembly`].
@@ -416,15 +464,24 @@ mod tests {
     }
 
     #[test]
-    fn auto_takes_cholesky_for_small_compact_systems_and_amg_otherwise() {
+    fn auto_takes_jacobi_for_dominant_systems_cholesky_for_small_compact_ones_and_amg_otherwise() {
         // (unknowns, neighbours each side, expected solver): compact and small, compact and
         // large, small with 3-D-wide rows (60 non-zeros per row).
-        for (n, band, expected) in [
-            (2_000, 4, "cholesky"),
-            (AutoSolver::DIRECT_MAX + 1, 4, "pcg-amg"),
-            (2_000, 30, "pcg-amg"),
+        // The last two: an implicit heat step's matrix whose mass term outweighs its
+        // conduction (scaled Gershgorin radius 60/160.5 = 0.37) goes to Jacobi-PCG at any size.
+        for (n, band, mass, expected) in [
+            (2_000, 4, 0.0, "cholesky"),
+            (AutoSolver::DIRECT_MAX + 1, 4, 0.0, "pcg-amg"),
+            (2_000, 30, 0.0, "pcg-amg"),
+            (2_000, 30, 100.0, "pcg-jacobi"),
+            (AutoSolver::DIRECT_MAX + 1, 30, 100.0, "pcg-jacobi"),
         ] {
-            let a = banded_laplacian(n, band);
+            let mut a = banded_laplacian(n, band);
+            for i in 0..n {
+                if let Some(d) = a.get_mut(i, i) {
+                    *d += mass;
+                }
+            }
             let b: Vec<f64> = (0..n).map(|i| ((i % 7) as f64) - 3.0).collect();
             let mut x = vec![0.0; n];
             let mut solver = SolverKind::Auto.build(1e-10, 1000);
@@ -436,6 +493,52 @@ mod tests {
             );
             assert!(stats.residual < 1e-9, "residual {}", stats.residual);
         }
+    }
+
+    #[test]
+    fn gershgorin_radius_bounds_the_scaled_spectrum() {
+        // Against the eigenvalues of the dense scaled matrix (nalgebra's symmetric eigensolver):
+        // they lie in [1 − r, 1 + r], and the 2 × 2 [[4, 2c], [2c, 1]] (scaled [[1, c], [c, 1]],
+        // eigenvalues 1 ± c) attains the bound.
+        let dense_spectrum = |a: &CsMat<f64>| {
+            let n = a.rows();
+            let d: Vec<f64> = (0..n).map(|i| *a.get(i, i).expect("diagonal")).collect();
+            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                a.get(i, j).copied().unwrap_or(0.0) / (d[i] * d[j]).sqrt()
+            });
+            let e = nalgebra::SymmetricEigen::new(m).eigenvalues;
+            (e.min(), e.max())
+        };
+        let c = 0.3;
+        let two = CsrAssembly::default()
+            .rows(2, |i, row| {
+                row.extend([(i, if i == 0 { 4.0 } else { 1.0 }), (1 - i, 2.0 * c)]);
+                0.0
+            })
+            .into_matrix()
+            .0;
+        let r = scaled_gershgorin_radius(&two).expect("positive diagonal");
+        let (lo, hi) = dense_spectrum(&two);
+        assert!(
+            (r - c).abs() < 1e-14
+                && (lo - (1.0 - c)).abs() < 1e-12
+                && (hi - (1.0 + c)).abs() < 1e-12
+        );
+        for (band, mass) in [(3, 0.0), (3, 2.0), (8, 0.5)] {
+            let mut a = banded_laplacian(200, band);
+            for i in 0..200 {
+                *a.get_mut(i, i).expect("diagonal") += mass * (1.0 + (i % 5) as f64);
+            }
+            let r = scaled_gershgorin_radius(&a).expect("positive diagonal");
+            let (lo, hi) = dense_spectrum(&a);
+            assert!(
+                lo >= 1.0 - r - 1e-12 && hi <= 1.0 + r + 1e-12,
+                "band {band}: r {r}, spectrum [{lo}, {hi}]"
+            );
+        }
+        let mut singular = banded_laplacian(10, 2);
+        *singular.get_mut(3, 3).expect("diagonal") = 0.0;
+        assert_eq!(scaled_gershgorin_radius(&singular), None);
     }
 
     #[test]
