@@ -212,7 +212,7 @@ impl GrainHeat {
 }
 
 impl<const D: usize> PairPaths<D> for GrainHeat {
-    /// Per grain, Σ_f V_f W_gf over its active fluid neighbours.
+    /// Per grain, Σ_f V_f W_gf over its active fluid neighbours (zeros when grains are resolved).
     fn prepare(
         &self,
         parts: &Particles<D>,
@@ -220,6 +220,10 @@ impl<const D: usize> PairPaths<D> for GrainHeat {
         volume: &[f64],
         active: &[bool],
     ) -> Vec<f64> {
+        if parts.fluid.resolved_grains {
+            // Resolved grains conduct to the fluid as SPH particles: no Nu = 2 shares.
+            return vec![0.0; parts.len()];
+        }
         (0..parts.len())
             .into_par_iter()
             .with_min_len(256)
