@@ -151,6 +151,24 @@ pub struct Motion {
     /// wire particles "only when velocities are computed" while the wire does not move that way).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub surface_velocity: Option<Vec<f64>>,
+    /// Whether grains meet the body as a DEM contact partner of radius Δx/2 (default true). False
+    /// for a body of plasma the powder lies against (Komen et al. 2017 select their arc particles
+    /// from the powder itself): grains neither touch it nor are pushed by it, and they conduct to
+    /// it as SPH particles.
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub grain_contacts: bool,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+impl Body {
+    /// Whether grains meet this body's particles as DEM contact partners: every body but a driven
+    /// one with `motion.grain_contacts = false`.
+    pub fn takes_grain_contacts(&self) -> bool {
+        self.motion.as_ref().is_none_or(|m| m.grain_contacts)
+    }
 }
 
 impl Motion {

@@ -366,3 +366,69 @@ friction = 0.1
     assert!(worst < 0.05, "overlap {worst} d");
     assert_eq!(inside, 0);
 }
+
+/// `motion.grain_contacts = false` takes a driven body out of the DEM contacts (an arc column of
+/// plasma the powder lies against): a single driven site crossing a grain at rest at 0.1 m/s (no
+/// gravity) pushes it ahead with contacts — a spring–dashpot collision with a partner of infinite
+/// mass leaves the grain faster than the partner (restitution 0.5: 1.5 × 0.1 m/s) — and without
+/// them passes through it, the grain left exactly where it was, at rest.
+#[test]
+fn a_driven_body_without_grain_contacts_passes_through_the_powder() {
+    let run = |contacts: bool| -> (f64, f64) {
+        let text = format!(
+            r#"
+dim = 3
+dx = 0.000525
+gravity = [0.0, 0.0, 0.0]
+[domain]
+min = [-0.003, -0.002, -0.002]
+max = [0.006, 0.002, 0.002]
+[time]
+t_end = 0.02
+output_interval = 0.02
+[[materials]]
+name = "flux"
+density = 3230.0
+[[materials]]
+name = "plasma"
+density = 1.0
+[[bodies]]
+name = "grain"
+kind = "grain"
+material = "flux"
+shape = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.000525, 0.000525, 0.000525] }}
+[[bodies]]
+name = "arc"
+kind = "driven"
+material = "plasma"
+motion = {{ velocity = [0.1, 0.0, 0.0], grain_contacts = {contacts} }}
+shape = {{ type = "box", min = [-0.00105, 0.0, 0.0], max = [-0.000525, 0.000525, 0.000525] }}
+[dem]
+steps_per_contact = 20
+[[dem.materials]]
+material = "flux"
+diameter = 0.0005
+stiffness = 100.0
+restitution = 0.5
+friction = 0.1
+"#
+        );
+        let scene = Scene::parse(&text, "arc through a grain", &[]).unwrap();
+        scene.validate().unwrap();
+        let mut sim = Simulation::<3>::new(scene).unwrap();
+        let g = (0..sim.particles.len())
+            .find(|&a| sim.particles.kind[a] == Kind::Grain)
+            .unwrap();
+        let x0 = sim.particles.x[g][0];
+        while sim.t < 0.02 * (1.0 - 1e-12) {
+            sim.step_once().unwrap();
+        }
+        (sim.particles.x[g][0] - x0, sim.particles.v[g].norm())
+    };
+    let (moved, speed) = run(true);
+    println!("with contacts: grain moved {moved:.4e} m, speed {speed:.4e} m/s");
+    assert!((speed / 0.15 - 1.0).abs() < 0.1, "pushed to {speed} m/s");
+    let (moved, speed) = run(false);
+    println!("without: grain moved {moved:.4e} m, speed {speed:.4e} m/s");
+    assert_eq!((moved, speed), (0.0, 0.0));
+}

@@ -99,6 +99,8 @@ pub struct Dem<const D: usize> {
     materials: usize,
     /// Per scene body, the surface velocity a contact adds to a driven partner's velocity.
     surface_velocity: Vec<Vector<D>>,
+    /// Per scene body, whether grains meet its particles ([`crate::setup::Body::takes_grain_contacts`]).
+    body_contacts: Vec<bool>,
     /// The external load per grain of the current step (empty without one).
     external_loads: Vec<Option<ExternalLoad<D>>>,
     /// The mean drag β (ũ − v) per grain over the last step's sub-steps (for the reaction).
@@ -173,7 +175,8 @@ impl<const D: usize> Dem<D> {
         let mut reach = 0.0f64;
         let mut d_min = f64::INFINITY;
         for a in 0..n {
-            let state = particle_state(spec, setup, parts.kind[a], parts.material[a]);
+            let state =
+                particle_state(spec, setup, parts.kind[a], parts.material[a], parts.body[a]);
             radius[a] = state.radius;
             inertia[a] = state.inertia;
             let Some((m, mass, law)) = state.grain else {
@@ -251,6 +254,11 @@ impl<const D: usize> Dem<D> {
             mixed_laws: mixed.laws,
             materials: mixed.materials,
             surface_velocity: crate::setup::surface_velocities::<D>(setup.bodies),
+            body_contacts: setup
+                .bodies
+                .iter()
+                .map(|b| b.takes_grain_contacts())
+                .collect(),
             external_loads: Vec::new(),
             mean_drag: Vec::new(),
             laws,
@@ -303,9 +311,14 @@ impl<const D: usize> Dem<D> {
         let t0 = Instant::now();
         // A particle that became a boundary during the run (a melt frozen into a solid) is a
         // contact partner of radius Δx/2 like the walls and solids it now is.
-        for (radius, kind) in parts.dem.radius.iter_mut().zip(&parts.kind) {
-            if *radius == 0.0 && kind.is_boundary() {
-                *radius = 0.5 * self.dx;
+        for a in 0..parts.len() {
+            let contacts = self
+                .body_contacts
+                .get(parts.body[a] as usize)
+                .copied()
+                .unwrap_or(true);
+            if parts.dem.radius[a] == 0.0 && parts.kind[a].is_boundary() && contacts {
+                parts.dem.radius[a] = 0.5 * self.dx;
             }
         }
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();

@@ -21,12 +21,13 @@ pub(super) struct ParticleState<'a> {
     pub(super) dem_material: u16,
 }
 
-/// The DEM state of a particle of `kind` and scene material `material`.
+/// The DEM state of a particle of `kind`, scene material `material` and scene body `body`.
 pub(super) fn particle_state<'a>(
     spec: &'a DemSpec,
     setup: &Setup,
     kind: Kind,
     material: u16,
+    body: u16,
 ) -> ParticleState<'a> {
     let none = |radius| ParticleState {
         radius,
@@ -66,6 +67,15 @@ pub(super) fn particle_state<'a>(
                 dem_material: index as u16,
             }
         }
+        Kind::Driven
+            if setup
+                .bodies
+                .get(body as usize)
+                .is_some_and(|b| !b.takes_grain_contacts()) =>
+        {
+            // No contact partner: a boundary partner needs a radius (`pairs::refresh_slots`).
+            none(0.0)
+        }
         Kind::Wall | Kind::Solid | Kind::Driven => none(0.5 * setup.dx),
         _ => none(0.0),
     }
@@ -79,7 +89,8 @@ impl<const D: usize> Dem<D> {
     pub fn grow(&mut self, spec: &DemSpec, setup: &Setup, parts: &mut Particles<D>) {
         let from = self.is_grain.len();
         for a in from..parts.len() {
-            let state = particle_state(spec, setup, parts.kind[a], parts.material[a]);
+            let state =
+                particle_state(spec, setup, parts.kind[a], parts.material[a], parts.body[a]);
             parts.dem.radius.push(state.radius);
             parts.dem.inertia.push(state.inertia);
             parts.dem.omega.push(V3::zeros());
