@@ -84,8 +84,9 @@ impl SolverKind {
 /// Before either: a system whose Jacobi-scaled Gershgorin radius is at most
 /// [`AutoSolver::JACOBI_RADIUS`] ([`scaled_gershgorin_radius`]: an implicit thermal step whose
 /// heat capacity outweighs its conduction, such as grains at the DEM's step) goes to Jacobi-PCG,
-/// whose iterations that radius bounds whatever the size and the fill (a 3-D flux bed on its
-/// plate: 4.5 ms a solve against Cholesky's 164 ms).
+/// whose iterations that radius bounds whatever the size and the fill (the 3-D flux bed of
+/// `cases/saw_flux_melting_reduced.toml` on its plate: 17 ms of solves a step against Cholesky's
+/// 381 ms, `--set thermal.solver=cholesky`, medians of 100 steps).
 pub struct AutoSolver {
     direct: Cholesky,
     iterative: Pcg,
@@ -120,9 +121,11 @@ impl AutoSolver {
         }
     }
 
-    /// True when `a` goes to Jacobi-PCG.
+    /// True when `a` goes to Jacobi-PCG. Stops at the first row over the limit, so a PPE (whose
+    /// interior rows have radius 1) costs little more than reading its diagonal, twice a step
+    /// (`uses_ordering`, then `solve`).
     pub fn jacobi_for(a: &CsMat<f64>) -> bool {
-        scaled_gershgorin_radius(a).is_some_and(|r| r <= Self::JACOBI_RADIUS)
+        scaled_row_radii(a).is_some_and(|mut rows| rows.all(|r| r <= Self::JACOBI_RADIUS))
     }
 
     /// True when `a` goes to the direct solver.
@@ -176,25 +179,26 @@ impl LinearSolver for AutoSolver {
 /// |a_ij| / √(a_ii a_jj): its eigenvalues lie in [1 − r, 1 + r] (Gershgorin 1931), so for r < 1
 /// its condition number is at most (1 + r)/(1 − r). None when a diagonal entry is not positive.
 pub fn scaled_gershgorin_radius(a: &CsMat<f64>) -> Option<f64> {
-    let n = a.rows();
-    let mut diagonal = vec![0.0; n];
+    scaled_row_radii(a).map(|rows| rows.fold(0.0, f64::max))
+}
+
+/// Per row i, Σ_{j≠i} |a_ij| / √(a_ii a_jj), evaluated as the iterator is read; None when a
+/// diagonal entry is not positive.
+fn scaled_row_radii(a: &CsMat<f64>) -> Option<impl Iterator<Item = f64> + '_> {
+    let mut inverse_root = Vec::with_capacity(a.rows());
     for (i, row) in a.outer_iterator().enumerate() {
-        diagonal[i] = row.get(i).copied().unwrap_or(0.0);
+        let d = row.get(i).copied().unwrap_or(0.0);
+        if !(d > 0.0) {
+            return None;
+        }
+        inverse_root.push(1.0 / d.sqrt());
     }
-    if diagonal.iter().any(|&d| !(d > 0.0)) {
-        return None;
-    }
-    let radius = a
-        .outer_iterator()
-        .enumerate()
-        .map(|(i, row)| {
-            row.iter()
-                .filter(|&(j, _)| j != i)
-                .map(|(j, v)| v.abs() / (diagonal[i] * diagonal[j]).sqrt())
-                .sum::<f64>()
-        })
-        .fold(0.0, f64::max);
-    Some(radius)
+    Some(a.outer_iterator().enumerate().map(move |(i, row)| {
+        row.iter()
+            .filter(|&(j, _)| j != i)
+            .map(|(j, v)| v.abs() * inverse_root[i] * inverse_root[j])
+            .sum::<f64>()
+    }))
 }
 
 /// Rows per parallel task of a [`CsrAssembly`].

@@ -370,7 +370,8 @@ friction = 0.1
 /// `motion.grain_contacts = false` takes a driven body out of the DEM contacts (an arc column of
 /// plasma the powder lies against): a single driven site crossing a grain at rest at 0.1 m/s (no
 /// gravity) pushes it ahead with contacts — a spring–dashpot collision with a partner of infinite
-/// mass leaves the grain faster than the partner (restitution 0.5: 1.5 × 0.1 m/s) — and without
+/// mass leaves the grain faster than the partner (restitution 0.5: 1.5 × 0.1 m/s, within 3 %
+/// for the sub-stepped contact) — and without
 /// them passes through it, the grain left exactly where it was, at rest.
 #[test]
 fn a_driven_body_without_grain_contacts_passes_through_the_powder() {
@@ -427,7 +428,7 @@ friction = 0.1
     };
     let (moved, speed) = run(true);
     println!("with contacts: grain moved {moved:.4e} m, speed {speed:.4e} m/s");
-    assert!((speed / 0.15 - 1.0).abs() < 0.1, "pushed to {speed} m/s");
+    assert!((speed / 0.15 - 1.0).abs() < 0.03, "pushed to {speed} m/s");
     let (moved, speed) = run(false);
     println!("without: grain moved {moved:.4e} m, speed {speed:.4e} m/s");
     assert_eq!((moved, speed), (0.0, 0.0));
