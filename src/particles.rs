@@ -73,6 +73,10 @@ pub struct FluidColumns {
     pub surface: Vec<bool>,
     /// Grains are moving boundary particles of the fluid (`fluid.grains = "resolved"`).
     pub resolved_grains: bool,
+    /// Per particle, the volume of the cell a resolved grain stands for in the fluid's sums [m^D]
+    /// (`crate::coupling::grain_fluid::update_cells`, at the start of each moving step; derived
+    /// from the positions, not state). Empty without resolved grains.
+    pub grain_cell: Vec<f64>,
 }
 
 /// The DEM's per-particle state (empty without `[dem]`).
@@ -171,12 +175,14 @@ impl<const D: usize> Particles<D> {
     }
 
     /// The mass particle `a` has in the fluid's sums: its own, but for a resolved grain the mass
-    /// of the d^D cell it stands for, ρ d^D (the flux-melting paper's particles are the spacing
-    /// and count once in the number density, whatever the sphere inside holds).
+    /// of the cell it stands for, ρ0 V_cell ([`FluidColumns::grain_cell`]: its share of the space
+    /// the packing fills, so that a powder of any packing fraction reads as ρ0, whatever the
+    /// sphere inside holds; d^D for a grain appended since the last update).
     #[inline]
     pub fn fluid_mass(&self, a: usize) -> f64 {
         if self.is_resolved_grain(a) {
-            self.fluid.rho0[a] * (2.0 * self.dem.radius[a]).powi(D as i32)
+            let cell = self.fluid.grain_cell.get(a).copied();
+            self.fluid.rho0[a] * cell.unwrap_or_else(|| (2.0 * self.dem.radius[a]).powi(D as i32))
         } else {
             self.mass[a]
         }
@@ -321,6 +327,7 @@ impl<const D: usize> Particles<D> {
             surface: r.flags("fluid.surface")?,
             // A scene setting, not state: the simulation restoring the file sets it.
             resolved_grains: false,
+            grain_cell: Vec::new(),
         };
         p.dem = DemColumns {
             radius: r.f64s("dem.radius")?,

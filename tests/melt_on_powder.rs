@@ -225,6 +225,56 @@ fn a_neutrally_buoyant_cluster_of_grains_stays_in_place() {
     assert!(worst < 0.1, "{worst}");
 }
 
+/// A cluster lighter than the water its cells displace, m = 0.6 ρ_w N d² (a settled flux powder
+/// against its melt holds 0.61), released from rest: its initial acceleration is
+/// a0 = (ρ_w V − m) g / (m + m_a), m_a the added mass of a square cylinder, C_a = 1.19 on ρ π (L/2)²
+/// (DNV-RP-C205 (2010), Table A-1; 0.93 of the displaced mass): 2.56 m/s², within 20 % (the tank's
+/// walls and free surface are 2–3 sides away), from its mean velocity at 20 ms.
+///
+/// AIM MISSED (issue 17), so ignored: the explicit coupling (the DEM takes the last step's
+/// pressure; for the pressure the grains are at rest) has no added mass. Measured: the cluster
+/// falls at g in the first step (the start's pressure is 0), then rises at up to 5.4 m/s²
+/// (no added mass: 6.5) and slows to 1.9 m/s² by 20 ms as the density-error term catches up;
+/// v/t at 20 ms 3.65 m/s², 43 % over. A monolithic solve (Batty, Bertails & Bridson 2007) is what
+/// gives the added mass; an attempt is on branch `wip/implicit-grain-pressure`.
+#[test]
+#[ignore = "aim missed: explicit grain-fluid coupling has no added mass (issue 17)"]
+fn a_light_cluster_of_grains_rises_with_the_added_mass_of_its_water() {
+    let water = [
+        [0.0, 0.0, 0.3, 0.12],
+        [0.0, 0.18, 0.3, 0.3],
+        [0.0, 0.12, 0.12, 0.18],
+        [0.18, 0.12, 0.3, 0.18],
+    ];
+    let cluster = [[0.12, 0.12, 0.18, 0.18]];
+    let grain_density = 0.6 * 1000.0 * 4.0 / std::f64::consts::PI;
+    let scene = tank_with_grains(&water, &cluster, grain_density, 0.03);
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let grains: Vec<usize> = (0..sim.particles.len())
+        .filter(|&a| sim.particles.kind[a] == Kind::Grain)
+        .collect();
+    let rise = |sim: &Simulation<2>| {
+        grains.iter().map(|&a| sim.particles.v[a][1]).sum::<f64>() / grains.len() as f64
+    };
+    let (m, m_a) = (0.6, 1.19 * std::f64::consts::PI / 4.0);
+    let expected = (1.0 - m) * 9.81 / (m + m_a);
+    let mut history = Vec::new();
+    while sim.t < 0.02 * (1.0 - 1e-12) {
+        sim.step_once().unwrap();
+        history.push((sim.t, rise(&sim)));
+    }
+    for &(t, v) in history.iter().step_by(history.len().div_ceil(8)) {
+        println!(
+            "light cluster: t = {t:.4} s, mean rise velocity {v:.5} m/s, v/t = {:.3} m/s^2",
+            v / t
+        );
+    }
+    let (t, v) = *history.last().unwrap();
+    let a0 = v / t;
+    println!("light cluster: a0 = {a0:.3} m/s^2 (added-mass reference {expected:.3})");
+    assert!((a0 / expected - 1.0).abs() < 0.2, "{a0} against {expected}");
+}
+
 /// A lid of 3 × 20 grains (density 1000, a cell's bulk 785 kg/m³) floating on 0.15 m of water over
 /// the middle two thirds of a 0.3 m tank, started at its draft of 2 layers: after 0.6 s the floor
 /// carries the water's weight and the lid's, within 2 % of their sum (welding_scenes.md G8's

@@ -26,9 +26,9 @@
 //! spacing; a grain with less than 30 % of its support in fluid feels nothing.
 //!
 //! **Resolved grains** (`fluid.grains = "resolved"`, for d ≈ Δx, welding_scenes.md G8): the fluid
-//! sees each grain as a moving boundary particle standing for a d^D cell (PPE rows like a wall's,
-//! its mean velocity over the step in the viscous term and wall contact,
-//! [`crate::particles::Particles::bounds_fluid`]),
+//! sees each grain as a moving boundary particle standing for its cell of the packing
+//! ([`update_cells`]; PPE rows like a wall's, its mean velocity over the step in the viscous term
+//! and wall contact, [`crate::particles::Particles::bounds_fluid`]),
 //! and the grain feels the pressure on its wetted side in the pairwise symmetric form
 //! F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f (Monaghan 1992, eq. 3.3, in volumes; f the lattice
 //! gradient factor, so a grain in a linear pressure field feels −V_g ∇p), from the pressures of the
@@ -137,9 +137,43 @@ pub fn load_on<const D: usize>(
     })
 }
 
+/// Sets the cell each resolved grain stands for in the fluid's sums: the part of its support the
+/// fluid and the fixed boundaries leave, shared by the grains there by number,
+/// V_g = (S − Σ_b V_b W_gb) / Σ_g' W_gg' (b over fluid, wall, solid and driven particles with
+/// their rest volumes, g' over the grains, g itself included; S = Σ_lattice V W, so a grain
+/// lattice gets Δx^D): the partition of unity Σ_b V_b W_ab = S that the summation density
+/// assumes (Quinlan, Basa & Lastiwka 2006), solved for the grains. In a powder it is the
+/// inverse number density: a settled bed holds 1.17 grains per d³ (packing fraction 0.61),
+/// which a fixed d³ cell per grain read as fluid compressed by 17 %; next to the melt it is what
+/// the melt leaves, whatever its spacing. A no-op without resolved grains.
+pub fn update_cells<const D: usize>(parts: &mut Particles<D>, pairs: &Pairs<D>, lattice_sum: f64) {
+    if !parts.fluid.resolved_grains {
+        return;
+    }
+    let cells: Vec<f64> = (0..parts.len())
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|g| {
+            if parts.kind[g] != Kind::Grain {
+                return 0.0;
+            }
+            let (mut grains, mut taken) = (pairs.kernel.w(0.0), 0.0);
+            pairs.for_each(g, |b, _, r| {
+                if parts.kind[b] == Kind::Grain {
+                    grains += pairs.kernel.w(r);
+                } else if crate::fluid::in_fluid_problem(parts, b) {
+                    taken += parts.mass[b] / parts.fluid.rho0[b] * pairs.kernel.w(r);
+                }
+            });
+            (lattice_sum - taken).max(0.0) / grains
+        })
+        .collect();
+    parts.fluid.grain_cell = cells;
+}
+
 /// The fluid's pressure on resolved grain `g` (module doc), or `None` without fluid neighbours:
-/// F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f, V_g = d^D, V_f = m_f/ρ0_f, f the lattice
-/// gradient factor of `fluid`.
+/// F_g = −Σ_f V_g V_f (p_g + p_f) ∇_g W_gf / f, V_g its cell ([`update_cells`]),
+/// V_f = m_f/ρ0_f, f the lattice gradient factor of `fluid`.
 pub fn resolved_load_on<const D: usize>(
     g: usize,
     parts: &Particles<D>,

@@ -343,7 +343,7 @@ impl<const D: usize> FluidCore<D> {
     /// summation density of a particle near the free surface is low only because its support is
     /// cut. Using it would inflate the surface particles' weights and depress the pressure one row
     /// below.
-    /// A resolved grain's is the d^D cell it stands for ([`Particles::fluid_mass`]).
+    /// A resolved grain's is the cell it stands for ([`Particles::fluid_mass`]).
     fn rest_volumes(&self, parts: &Particles<D>) -> Vec<f64> {
         (0..parts.len())
             .map(|a| parts.fluid_mass(a) / parts.fluid.rho0[a])

@@ -114,9 +114,10 @@ pub fn assemble<const D: usize>(inp: &PpeInput<D>, assembly: &mut CsrAssembly) -
             } else {
                 Role::Unknown(0)
             }
-        } else if parts.bounds_fluid(a) {
+        } else if parts.bounds_fluid(a) && inp.volume[a] > 0.0 {
             // Walls beyond the kernel support of every fluid particle play no part: making them
             // Dirichlet would impose p = 0 inside the wall, below a deep hydrostatic pressure.
+            // Nor does a resolved grain whose support the fluid already fills (cell 0).
             let wet = inp
                 .pairs
                 .nl

@@ -83,7 +83,8 @@ pub enum GrainCoupling {
     #[default]
     Unresolved,
     /// Grains about the spacing (d ≈ Δx): moving boundary particles of the fluid, each standing
-    /// for a d^D cell, with PPE rows like walls and the fluid's pressure force on them.
+    /// for its share of the space the packing fills, with PPE rows like walls and the fluid's
+    /// pressure force on them.
     Resolved,
 }
 

@@ -348,9 +348,9 @@ impl<const D: usize> Simulation<D> {
             domain: &self.domain,
             geometry: None,
         };
-        self.fluid
-            .as_mut()?
-            .pressure_system(&mut parts, &pairs, &self.loads, dt)
+        let fluid = self.fluid.as_mut()?;
+        grain_fluid::update_cells(&mut parts, &pairs, fluid.core.lattice_sum);
+        fluid.pressure_system(&mut parts, &pairs, &self.loads, dt)
     }
 
     /// One time step: neighbour search once, then every enabled module in order.
@@ -409,6 +409,9 @@ impl<const D: usize> Simulation<D> {
             self.dem.as_mut(),
             &mut record,
         );
+        if let Some(fluid) = self.fluid.as_ref().filter(|_| moving) {
+            grain_fluid::update_cells(&mut self.particles, &pairs, fluid.core.lattice_sum);
+        }
         if let Some(dem) = self.dem.as_mut().filter(|_| moving) {
             let report = match &self.fluid {
                 // Two-way coupling: the grains' drag reaction is a load on the fluid.
