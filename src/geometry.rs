@@ -53,7 +53,9 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                 .collect(),
         };
         for (x, v_frame) in sites {
-            if body.exclude.iter().any(|e| e.contains(&x, scene.dx)) {
+            if body.exclude.iter().any(|e| e.contains(&x, scene.dx))
+                || !(body.within.is_empty() || body.within.iter().any(|w| w.contains(&x, scene.dx)))
+            {
                 continue;
             }
             if !dom.contains(&x) {

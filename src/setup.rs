@@ -138,6 +138,11 @@ pub struct Body {
     /// arc column or a cavity in the powder). Boxes, balls, cylinders and half-ellipsoids.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub exclude: Vec<Shape>,
+    /// Shapes this body is kept to: when given, only its sites inside one of them (and outside
+    /// every `exclude`) are made — the particles of a frame's body that lie in a region, as the
+    /// flux-melting paper selects its arc particles from the powder. Same shapes as `exclude`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub within: Vec<Shape>,
 }
 
 /// The prescribed motion of a driven body (a welding wire, the arc particles riding with it).
@@ -157,6 +162,11 @@ pub struct Motion {
     /// it as SPH particles.
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub grain_contacts: bool,
+    /// The body's contact radius as a grains' partner [m] (default Δx/2, a lattice site's): a
+    /// driven body whose particles were selected from a powder frame (`within`) keeps the
+    /// grains' d/2, so that the grains touching it are not pushed off at the start.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_radius: Option<f64>,
 }
 
 fn is_true(b: &bool) -> bool {
@@ -168,6 +178,11 @@ impl Body {
     /// one with `motion.grain_contacts = false`.
     pub fn takes_grain_contacts(&self) -> bool {
         self.motion.as_ref().is_none_or(|m| m.grain_contacts)
+    }
+
+    /// The contact radius `motion.contact_radius` sets for a driven body, if any.
+    pub fn contact_radius(&self) -> Option<f64> {
+        self.motion.as_ref().and_then(|m| m.contact_radius)
     }
 }
 

@@ -367,17 +367,11 @@ friction = 0.1
     assert_eq!(inside, 0);
 }
 
-/// `motion.grain_contacts = false` takes a driven body out of the DEM contacts (an arc column of
-/// plasma the powder lies against): a single driven site crossing a grain at rest at 0.1 m/s (no
-/// gravity) pushes it ahead with contacts — a spring–dashpot collision with a partner of infinite
-/// mass leaves the grain faster than the partner (restitution 0.5: 1.5 × 0.1 m/s, within 3 %
-/// for the sub-stepped contact) — and without
-/// them passes through it, the grain left exactly where it was, at rest.
-#[test]
-fn a_driven_body_without_grain_contacts_passes_through_the_powder() {
-    let run = |contacts: bool| -> (f64, f64) {
-        let text = format!(
-            r#"
+/// A grain (d 0.5 mm) beside a driven site (Δx = 0.525 mm) with `motion` = { `motion` }, no
+/// gravity, run to `t_end`.
+fn grain_beside_a_driven_site(motion: &str, t_end: f64) -> String {
+    format!(
+        r#"
 dim = 3
 dx = 0.000525
 gravity = [0.0, 0.0, 0.0]
@@ -385,8 +379,8 @@ gravity = [0.0, 0.0, 0.0]
 min = [-0.003, -0.002, -0.002]
 max = [0.006, 0.002, 0.002]
 [time]
-t_end = 0.02
-output_interval = 0.02
+t_end = {t_end}
+output_interval = {t_end}
 [[materials]]
 name = "flux"
 density = 3230.0
@@ -402,7 +396,7 @@ shape = {{ type = "box", min = [0.0, 0.0, 0.0], max = [0.000525, 0.000525, 0.000
 name = "arc"
 kind = "driven"
 material = "plasma"
-motion = {{ velocity = [0.1, 0.0, 0.0], grain_contacts = {contacts} }}
+motion = {{ {motion} }}
 shape = {{ type = "box", min = [-0.00105, 0.0, 0.0], max = [-0.000525, 0.000525, 0.000525] }}
 [dem]
 steps_per_contact = 20
@@ -413,13 +407,32 @@ stiffness = 100.0
 restitution = 0.5
 friction = 0.1
 "#
-        );
-        let scene = Scene::parse(&text, "arc through a grain", &[]).unwrap();
-        scene.validate().unwrap();
-        let mut sim = Simulation::<3>::new(scene).unwrap();
-        let g = (0..sim.particles.len())
-            .find(|&a| sim.particles.kind[a] == Kind::Grain)
-            .unwrap();
+    )
+}
+
+/// The simulation of [`grain_beside_a_driven_site`] and its grain's index.
+fn grain_and_site(motion: &str, t_end: f64) -> (Simulation<3>, usize) {
+    let text = grain_beside_a_driven_site(motion, t_end);
+    let scene = Scene::parse(&text, "grain beside a driven site", &[]).unwrap();
+    scene.validate().unwrap();
+    let sim = Simulation::<3>::new(scene).unwrap();
+    let g = (0..sim.particles.len())
+        .find(|&a| sim.particles.kind[a] == Kind::Grain)
+        .unwrap();
+    (sim, g)
+}
+
+/// `motion.grain_contacts = false` takes a driven body out of the DEM contacts (an arc column of
+/// plasma the powder lies against): a single driven site crossing a grain at rest at 0.1 m/s (no
+/// gravity) pushes it ahead with contacts — a spring–dashpot collision with a partner of infinite
+/// mass leaves the grain faster than the partner (restitution 0.5: 1.5 × 0.1 m/s, within 3 %
+/// for the sub-stepped contact) — and without
+/// them passes through it, the grain left exactly where it was, at rest.
+#[test]
+fn a_driven_body_without_grain_contacts_passes_through_the_powder() {
+    let run = |contacts: bool| -> (f64, f64) {
+        let motion = format!("velocity = [0.1, 0.0, 0.0], grain_contacts = {contacts}");
+        let (mut sim, g) = grain_and_site(&motion, 0.02);
         let x0 = sim.particles.x[g][0];
         while sim.t < 0.02 * (1.0 - 1e-12) {
             sim.step_once().unwrap();
@@ -432,4 +445,80 @@ friction = 0.1
     let (moved, speed) = run(false);
     println!("without: grain moved {moved:.4e} m, speed {speed:.4e} m/s");
     assert_eq!((moved, speed), (0.0, 0.0));
+}
+
+/// A driven particle selected from a powder (`within` a region of its frame) keeps the grains'
+/// contact radius with `motion.contact_radius = d/2`: a grain touching it at the grains' contact
+/// distance d stays exactly at rest (no overlap, no force). With the default partner radius Δx/2
+/// (0.2625 mm against d/2 = 0.25 mm) the same grain overlaps it by 12.5 µm and is pushed off. A
+/// radius that is no length is refused.
+#[test]
+fn a_driven_particle_with_the_grains_contact_radius_leaves_a_touching_grain_at_rest() {
+    let negative = grain_beside_a_driven_site(
+        "velocity = [0.0, 0.0, 0.0], contact_radius = -0.00025",
+        0.01,
+    );
+    let bad = Scene::parse(&negative, "negative", &[]).unwrap();
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("motion.contact_radius"), "{e}");
+    let run = |radius: &str| -> f64 {
+        let (mut sim, g) = grain_and_site(&format!("velocity = [0.0, 0.0, 0.0]{radius}"), 0.01);
+        let p = &mut sim.particles;
+        let arc = (0..p.len()).find(|&a| p.kind[a] == Kind::Driven).unwrap();
+        p.x[g] = p.x[arc];
+        p.x[g][0] += 0.0005;
+        while sim.t < 0.01 * (1.0 - 1e-12) {
+            sim.step_once().unwrap();
+        }
+        sim.particles.v[g].norm()
+    };
+    let touching = run(", contact_radius = 0.00025");
+    let lattice = run("");
+    println!("grain touching: contact radius d/2 -> {touching:.3e} m/s, dx/2 -> {lattice:.3e} m/s");
+    assert_eq!(touching, 0.0);
+    assert!(lattice > 1e-3, "{lattice}");
+}
+
+/// `within` keeps a body to the part of its shape inside the given shapes (with `exclude` still
+/// applied): the sites of a 12³ lattice box inside a ball, counted by brute force over the same
+/// lattice, less those in an excluded box.
+#[test]
+fn a_body_within_a_ball_keeps_the_lattice_sites_inside_it() {
+    let dx = 0.001;
+    let text = r#"
+dim = 3
+dx = 0.001
+[domain]
+min = [-0.002, -0.002, -0.002]
+max = [0.014, 0.014, 0.014]
+[time]
+t_end = 0.001
+output_interval = 0.001
+[[materials]]
+name = "steel"
+density = 7800.0
+[[bodies]]
+name = "block"
+kind = "solid"
+material = "steel"
+shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.012, 0.012, 0.012] }
+within = [{ type = "ball", centre = [0.006, 0.006, 0.006], radius = 0.0045 }]
+exclude = [{ type = "box", min = [0.0, 0.0, 0.0], max = [0.012, 0.012, 0.006] }]
+"#;
+    let scene = Scene::parse(text, "within", &[]).unwrap();
+    scene.validate().unwrap();
+    let sim = Simulation::<3>::new(scene).unwrap();
+    let expected = (0..12usize.pow(3))
+        .map(|m| [m % 12, (m / 12) % 12, m / 144].map(|i| (i as f64 + 0.5) * dx))
+        .filter(|c| {
+            let r2: f64 = c.iter().map(|x| (x - 0.006).powi(2)).sum();
+            r2 < 0.0045f64.powi(2) && c[2] > 0.006
+        })
+        .count();
+    println!(
+        "within a ball: {} sites, {expected} by brute force",
+        sim.particles.len()
+    );
+    assert!(expected > 100);
+    assert_eq!(sim.particles.len(), expected);
 }

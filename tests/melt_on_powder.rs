@@ -140,9 +140,10 @@ friction = 0.1
     scene
 }
 
-/// The 2-D tank with a 6 × 6 cluster of grains in the middle of its 0.3 m of water, the grains of
-/// density ρ_w · 4/π, so that each weighs the water of its d² cell, and the cluster's grains.
-fn tank_with_cluster(t_end: f64) -> (Scene, f64) {
+/// The 2-D tank with a 6 × 6 cluster of grains in the middle of its 0.3 m of water, each grain of
+/// mass `cell_share` times the water of its d² cell, and the weight of the water the cluster's
+/// cells hold.
+fn tank_with_cluster(cell_share: f64, t_end: f64) -> (Scene, f64) {
     let water = [
         [0.0, 0.0, 0.3, 0.12],
         [0.0, 0.18, 0.3, 0.3],
@@ -151,8 +152,9 @@ fn tank_with_cluster(t_end: f64) -> (Scene, f64) {
     ];
     let cluster = [[0.12, 0.12, 0.18, 0.18]];
     let weight = 1000.0 * 9.81 * 36.0 * 0.01 * 0.01;
+    let grain_density = cell_share * 1000.0 * 4.0 / std::f64::consts::PI;
     (
-        tank_with_grains(&water, &cluster, 1000.0 * 4.0 / std::f64::consts::PI, t_end),
+        tank_with_grains(&water, &cluster, grain_density, t_end),
         weight,
     )
 }
@@ -163,7 +165,7 @@ fn tank_with_cluster(t_end: f64) -> (Scene, f64) {
 /// water around it stays still.
 #[test]
 fn a_fixed_cluster_of_grains_feels_the_weight_of_the_water_it_displaces() {
-    let (scene, expected) = tank_with_cluster(0.2);
+    let (scene, expected) = tank_with_cluster(1.0, 0.2);
     let mut sim = Simulation::<2>::new(scene).unwrap();
     sim.dem = None;
     let grains: Vec<usize> = (0..sim.particles.len())
@@ -207,7 +209,7 @@ fn a_fixed_cluster_of_grains_feels_the_weight_of_the_water_it_displaces() {
 /// are bounded here.
 #[test]
 fn a_neutrally_buoyant_cluster_of_grains_stays_in_place() {
-    let (scene, _) = tank_with_cluster(0.2);
+    let (scene, _) = tank_with_cluster(1.0, 0.2);
     let mut sim = Simulation::<2>::new(scene).unwrap();
     let grains: Vec<usize> = (0..sim.particles.len())
         .filter(|&a| sim.particles.kind[a] == Kind::Grain)
@@ -240,15 +242,7 @@ fn a_neutrally_buoyant_cluster_of_grains_stays_in_place() {
 #[test]
 #[ignore = "aim missed: explicit grain-fluid coupling has no added mass (issue 17)"]
 fn a_light_cluster_of_grains_rises_with_the_added_mass_of_its_water() {
-    let water = [
-        [0.0, 0.0, 0.3, 0.12],
-        [0.0, 0.18, 0.3, 0.3],
-        [0.0, 0.12, 0.12, 0.18],
-        [0.18, 0.12, 0.3, 0.18],
-    ];
-    let cluster = [[0.12, 0.12, 0.18, 0.18]];
-    let grain_density = 0.6 * 1000.0 * 4.0 / std::f64::consts::PI;
-    let scene = tank_with_grains(&water, &cluster, grain_density, 0.03);
+    let (scene, _) = tank_with_cluster(0.6, 0.03);
     let mut sim = Simulation::<2>::new(scene).unwrap();
     let grains: Vec<usize> = (0..sim.particles.len())
         .filter(|&a| sim.particles.kind[a] == Kind::Grain)

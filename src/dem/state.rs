@@ -76,7 +76,12 @@ pub(super) fn particle_state<'a>(
             // No contact partner: a boundary partner needs a radius (`pairs::refresh_slots`).
             none(0.0)
         }
-        Kind::Wall | Kind::Solid | Kind::Driven => none(0.5 * setup.dx),
+        Kind::Driven => none(
+            (setup.bodies.get(body as usize))
+                .and_then(|b| b.contact_radius())
+                .unwrap_or(0.5 * setup.dx),
+        ),
+        Kind::Wall | Kind::Solid => none(0.5 * setup.dx),
         _ => none(0.0),
     }
 }

@@ -213,6 +213,13 @@ impl Scene {
                     if let Some(s) = &m.surface_velocity {
                         vector(&key("motion.surface_velocity"), s, self.dim)?;
                     }
+                    if let Some(r) = m.contact_radius.filter(|r| !(r.is_finite() && *r > 0.0)) {
+                        return Err(SceneError::invalid(
+                            key("motion.contact_radius"),
+                            r,
+                            "a contact radius is a positive length [m]",
+                        ));
+                    }
                     if b.velocity.is_some() {
                         return Err(SceneError::invalid(
                             key("velocity"),
@@ -254,8 +261,11 @@ impl Scene {
                 }
             }
             self.validate_shape(&key("shape"), &b.shape)?;
-            for (j, e) in b.exclude.iter().enumerate() {
-                let k = key(&format!("exclude[{j}]"));
+            let excluded =
+                (b.exclude.iter().enumerate()).map(|(j, e)| (format!("exclude[{j}]"), e));
+            let within = (b.within.iter().enumerate()).map(|(j, w)| (format!("within[{j}]"), w));
+            for (name, e) in excluded.chain(within) {
+                let k = key(&name);
                 if matches!(
                     e,
                     Shape::Container { .. } | Shape::Frame { .. } | Shape::Empty {}
@@ -267,7 +277,7 @@ impl Scene {
                             Shape::Empty {} => "empty",
                             _ => "container",
                         },
-                        "an excluded shape is a box, ball, cylinder or half_ellipsoid",
+                        "an excluded or `within` shape is a box, ball, cylinder or half_ellipsoid",
                     ));
                 }
                 self.validate_shape(&k, e)?;
