@@ -74,8 +74,8 @@ pub struct FluidColumns {
     /// Grains are moving boundary particles of the fluid (`fluid.grains = "resolved"`).
     pub resolved_grains: bool,
     /// Per particle, the volume of the cell a resolved grain stands for in the fluid's sums [m^D]
-    /// (`crate::coupling::grain_fluid::update_cells`, at the start of each moving step; derived
-    /// from the positions, not state). Empty without resolved grains.
+    /// (`crate::coupling::grain_fluid::update_cells`, at the start of each coupled DEM step;
+    /// derived from the positions, not state). Empty without resolved grains.
     pub grain_cell: Vec<f64>,
 }
 

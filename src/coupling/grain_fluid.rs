@@ -221,7 +221,8 @@ pub fn spread_reaction<const D: usize>(
 /// (read at the start of the step, [`load_on`]), the DEM's sub-steps under it, and the reaction
 /// of the mean drag each grain took spread over its fluid neighbours as an acceleration in
 /// `loads` (which the fluid's predictor reads). Resolved grains take [`resolved_load_on`]; the
-/// fluid feels them as its boundaries. Returns the DEM's diagnostics.
+/// fluid feels them as its boundaries, through the cells set here first ([`update_cells`]).
+/// Returns the DEM's diagnostics.
 pub fn step<const D: usize>(
     dem: &mut Dem<D>,
     fluid: &FluidCore<D>,
@@ -231,6 +232,8 @@ pub fn step<const D: usize>(
     loads: &mut Loads<D>,
 ) -> Result<DemReport, DemError> {
     if parts.fluid.resolved_grains {
+        // The cells of this step's positions, for the DEM's loads and the fluid step after it.
+        update_cells(parts, pairs, fluid.lattice_sum);
         let external: Vec<Option<ExternalLoad<D>>> = (0..parts.len())
             .into_par_iter()
             .with_min_len(256)

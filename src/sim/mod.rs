@@ -409,9 +409,6 @@ impl<const D: usize> Simulation<D> {
             self.dem.as_mut(),
             &mut record,
         );
-        if let Some(fluid) = self.fluid.as_ref().filter(|_| moving) {
-            grain_fluid::update_cells(&mut self.particles, &pairs, fluid.core.lattice_sum);
-        }
         if let Some(dem) = self.dem.as_mut().filter(|_| moving) {
             let report = match &self.fluid {
                 // Two-way coupling: the grains' drag reaction is a load on the fluid.
