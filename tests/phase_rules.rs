@@ -385,3 +385,76 @@ body = "block"
 initial = 300.0
 power = 1e8
 "#;
+
+/// A flux without latent heat whose conductivity triples once molten (Komen et al. 2017, l.49:
+/// κ × 3 for the molten flux): the melting front passes through a block heated on one half, each
+/// particle's conductivity jumping as it crosses T_m. Every implicit step must still converge (the
+/// Newton tolerance, 1e-10 K) and close its energy balance to 1e-10, the conservation the thermal
+/// step is held to elsewhere (`tests/heat_sources.rs`).
+#[test]
+fn a_conductivity_that_jumps_at_the_melting_point_keeps_every_step_converged_and_conservative() {
+    let text = r#"
+dim = 2
+dx = 0.001
+[domain]
+min = [-0.01, -0.01]
+max = [0.03, 0.02]
+[time]
+t_end = 0.1
+dt = 1e-3
+output_interval = 0.1
+[[materials]]
+name = "flux"
+density = 1000.0
+[[bodies]]
+name = "hot"
+kind = "solid"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.0], max = [0.005, 0.005] }
+[[bodies]]
+name = "cold"
+kind = "solid"
+material = "flux"
+shape = { type = "box", min = [0.005, 0.0], max = [0.012, 0.005] }
+[thermal]
+solver = "cholesky"
+nonlinear_tolerance = 1e-10
+[[thermal.materials]]
+material = "flux"
+conductivity = 4.0
+liquid_conductivity = 12.0
+specific_heat = 10.0
+melting_point = 310.0
+latent_heat = 0.0
+melts_to = "none"
+[[thermal.bodies]]
+body = "hot"
+initial = 300.0
+power = 3e6
+[[thermal.bodies]]
+body = "cold"
+initial = 300.0
+"#;
+    let scene = Scene::parse(text, "jumping conductivity", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let (mut unconverged, mut worst) = (0, 0.0f64);
+    while sim.t < 0.1 * (1.0 - 1e-12) {
+        let record = sim.step_once().unwrap();
+        let th = record.thermal.unwrap();
+        unconverged += usize::from(!th.thermal_converged);
+        worst = worst.max(th.thermal_energy_balance.abs());
+    }
+    let p = &sim.particles;
+    let molten = (0..p.len()).filter(|&a| p.thermal.molten_once[a]).count();
+    println!(
+        "jumping conductivity: {molten} of {} molten once, {unconverged} steps unconverged, worst balance {worst:.2e}",
+        p.len()
+    );
+    assert!(
+        molten > 30 && molten < p.len(),
+        "{molten}: the front must cross the block"
+    );
+    assert_eq!(unconverged, 0);
+    assert!(worst < 1e-10, "{worst}");
+}

@@ -6,7 +6,8 @@
 //! above. The plateau is given the width [`PLATEAU_WIDTH`] (1 mK): T = T_m + δ (h − h_s)/L on it, so
 //! that T(h) is continuous and strictly increasing and its derivative, which the implicit step
 //! linearises with, is the one of the map itself (with a strictly isothermal plateau the iteration
-//! cycles at the ends of the plateau with a residual floor of a few µK).
+//! cycles at the ends of the plateau with a residual floor of a few µK). Without latent heat there
+//! is no plateau: T(h) runs on from T_m continuously.
 
 /// A conductivity: constant, or piecewise linear in temperature through `(T, k)` points (held
 /// constant beyond the first and last point).
@@ -75,6 +76,13 @@ pub struct Phase {
 /// its latent heat (apparent capacity L / δ on the plateau).
 pub const PLATEAU_WIDTH: f64 = 1e-3;
 
+/// The plateau's width for h_s and h_l: [`PLATEAU_WIDTH`], or none without latent heat, where T(h)
+/// must run on continuously from T_m (a step of δ at h_s left the Newton loop cycling across it,
+/// 0.14 K off after 50 iterations: `tests/phase_rules.rs`).
+fn plateau_width(hs: f64, hl: f64) -> f64 {
+    if hl > hs { PLATEAU_WIDTH } else { 0.0 }
+}
+
 impl Phase {
     /// h_s = c_s T_m and h_l = h_s + L, or `None` without phase change.
     pub fn plateau(&self) -> Option<(f64, f64)> {
@@ -89,10 +97,11 @@ impl Phase {
     pub fn enthalpy(&self, t: f64, liquid_fraction: f64) -> f64 {
         match (self.melting_point, self.plateau()) {
             (Some(tm), Some((hs, hl))) => {
+                let width = plateau_width(hs, hl);
                 if t < tm {
                     self.c_solid * t
-                } else if t > tm + PLATEAU_WIDTH || hl == hs {
-                    hl + self.c_liquid * (t - tm - PLATEAU_WIDTH).max(0.0)
+                } else if t > tm + width || hl == hs {
+                    hl + self.c_liquid * (t - tm - width).max(0.0)
                 } else if t == tm {
                     hs + liquid_fraction.clamp(0.0, 1.0) * (hl - hs)
                 } else {
@@ -112,7 +121,7 @@ impl Phase {
                 } else if h <= hl && hl > hs {
                     tm + PLATEAU_WIDTH * (h - hs) / (hl - hs)
                 } else {
-                    tm + PLATEAU_WIDTH + (h - hl).max(0.0) / self.c_liquid
+                    tm + plateau_width(hs, hl) + (h - hl).max(0.0) / self.c_liquid
                 }
             }
             _ => h / self.c_solid,

@@ -286,7 +286,8 @@ impl<const D: usize> Thermal<D> {
         self.solver.name()
     }
 
-    /// Conductivity of every active particle at temperatures `t` and enthalpies `h`.
+    /// Conductivity of every active particle at temperatures `t`, in the state (liquid fraction,
+    /// molten once) of enthalpies `h`.
     fn conductivities(&self, parts: &Particles<D>, t: &[f64], h: &[f64]) -> Vec<f64> {
         (0..parts.len())
             .map(|a| {
@@ -388,7 +389,11 @@ impl<const D: usize> Thermal<D> {
         // Returns the residuals, the heat rates, the largest residual and the conductivities at
         // (h, T), which the next iteration's Jacobian uses.
         let residual = |h: &[f64], t: &[f64]| -> Residual {
-            let k = self.conductivities(parts, t, h);
+            // The state (solid, molten) a conductivity is of is the step start's; within the step
+            // it follows T only. A jump at the melting point (κ × 3 for a molten flux without
+            // latent heat, a step in h) taken at each iterate kept the Newton loop cycling between
+            // the two states (tests/phase_rules.rs).
+            let k = self.conductivities(parts, t, &h_old);
             let rows: Vec<(f64, (f64, f64), f64)> = unknowns
                 .par_iter()
                 .with_min_len(256)
