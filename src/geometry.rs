@@ -53,9 +53,9 @@ pub fn build<const D: usize>(scene: &Scene) -> Result<Particles<D>, SceneError> 
                 .collect(),
         };
         for (x, v_frame) in sites {
-            if body.exclude.iter().any(|e| e.contains(&x, scene.dx))
-                || !(body.within.is_empty() || body.within.iter().any(|w| w.contains(&x, scene.dx)))
-            {
+            let outside_within =
+                !body.within.is_empty() && !body.within.iter().any(|w| w.contains(&x, scene.dx));
+            if outside_within || body.exclude.iter().any(|e| e.contains(&x, scene.dx)) {
                 continue;
             }
             if !dom.contains(&x) {

@@ -287,8 +287,11 @@ impl<const D: usize> Thermal<D> {
     }
 
     /// Conductivity of every active particle at temperatures `t`, in the state (liquid fraction,
-    /// molten once) of enthalpies `h`.
-    fn conductivities(&self, parts: &Particles<D>, t: &[f64], h: &[f64]) -> Vec<f64> {
+    /// molten once) the particles start the step in. Within the step it follows T only: a jump at
+    /// the melting point (κ × 3 for a molten flux without latent heat, a step in h) taken at each
+    /// Newton iterate kept the loop cycling between the two states (tests/phase_rules.rs).
+    fn conductivities(&self, parts: &Particles<D>, t: &[f64]) -> Vec<f64> {
+        let h = &parts.thermal.enthalpy;
         (0..parts.len())
             .map(|a| {
                 if parts.thermal.active[a] {
@@ -358,7 +361,7 @@ impl<const D: usize> Thermal<D> {
         }
         let h_old = parts.thermal.enthalpy.clone();
         let t_old = parts.thermal.temperature.clone();
-        let k_old = self.conductivities(parts, &t_old, &h_old);
+        let k_old = self.conductivities(parts, &t_old);
         // (1 − θ) F(Tⁿ): heat rate at the old state, total and across the boundaries.
         let old_rate: Vec<(f64, f64)> = (0..n)
             .into_par_iter()
@@ -387,13 +390,9 @@ impl<const D: usize> Thermal<D> {
         // Nonlinear residual R_a = m (h − hⁿ)/Δt − θ F(T) − (1 − θ) F(Tⁿ), with the heat rates at
         // (h, T) and the largest residual as a temperature [K].
         // Returns the residuals, the heat rates, the largest residual and the conductivities at
-        // (h, T), which the next iteration's Jacobian uses.
+        // T (in the step start's state), which the next iteration's Jacobian uses.
         let residual = |h: &[f64], t: &[f64]| -> Residual {
-            // The state (solid, molten) a conductivity is of is the step start's; within the step
-            // it follows T only. A jump at the melting point (κ × 3 for a molten flux without
-            // latent heat, a step in h) taken at each iterate kept the Newton loop cycling between
-            // the two states (tests/phase_rules.rs).
-            let k = self.conductivities(parts, t, &h_old);
+            let k = self.conductivities(parts, t);
             let rows: Vec<(f64, (f64, f64), f64)> = unknowns
                 .par_iter()
                 .with_min_len(256)
