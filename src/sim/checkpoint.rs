@@ -13,7 +13,7 @@ use crate::particles::Particles;
 use crate::state::{StateError, StateReader, StateWriter};
 
 /// Version of the checkpoint layout: a checkpoint of another layout is refused.
-const FORMAT: u64 = 1;
+const FORMAT: u64 = 2;
 
 impl<const D: usize> Simulation<D> {
     /// The state after the current step; `next_output` is the time of the next frame.
@@ -40,6 +40,9 @@ impl<const D: usize> Simulation<D> {
         }
         if let Some(bead) = &self.bead {
             bead.write_state(&mut w);
+        }
+        if let Some(thermal) = &self.thermal {
+            thermal.write_state(&mut w);
         }
         w.into_bytes()
     }
@@ -117,6 +120,9 @@ impl<const D: usize> Simulation<D> {
         }
         if let Some(bead) = self.bead.as_mut() {
             bead.read_state(&mut r)?;
+        }
+        if let Some(thermal) = self.thermal.as_mut() {
+            thermal.read_state(&mut r)?;
         }
         if !r.at_end() {
             return Err(StateError("bytes left after the last column".into()));

@@ -429,7 +429,9 @@ impl<const D: usize> Simulation<D> {
             let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt);
             record.fluid = Some(report.map_err(|source| SimError::Fluid { t: self.t, source })?);
         }
-        if let Some(thermal) = &mut self.thermal {
+        if let Some(thermal) = &mut self.thermal
+            && let Some(dt_heat) = thermal.due(dt)
+        {
             let input = sources::SourceInput {
                 parts: &self.particles,
                 pairs: &pairs,
@@ -440,7 +442,7 @@ impl<const D: usize> Simulation<D> {
             };
             sources::apply_heat_sources(&self.heat_sources, &input, &mut self.loads, &mut record);
             let report = thermal
-                .step(&mut self.particles, &pairs, &self.loads.heat, dt)
+                .step(&mut self.particles, &pairs, &self.loads.heat, dt_heat)
                 .map_err(|source| SimError::Thermal { t: self.t, source })?;
             record.thermal = Some(report);
         }

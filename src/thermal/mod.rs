@@ -116,6 +116,8 @@ pub struct Thermal<const D: usize> {
     /// [`crate::coupling::grain_heat`] when the scene has `[dem]`).
     pair_paths: Option<Box<dyn PairPaths<D>>>,
     dx: f64,
+    /// Scene steps and time since the last solve ([`Thermal::due`]).
+    pending: (usize, f64),
 }
 
 /// The nonlinear residuals R_a of one iterate, the heat rates (total, across the boundaries), the
@@ -224,6 +226,7 @@ impl<const D: usize> Thermal<D> {
             laplacian_factor: operators::lattice_laplacian_moment(kernel, setup.dx),
             dx: setup.dx,
             pair_paths: None,
+            pending: (0, 0.0),
         }
     }
 

@@ -25,6 +25,9 @@ fn default_iteration_tolerance() -> f64 {
 fn default_true() -> bool {
     true
 }
+fn default_interval() -> usize {
+    1
+}
 
 /// Implicit heat conduction with latent heat over the particles whose material has thermal
 /// properties (all others are adiabatic and carry no temperature).
@@ -43,6 +46,12 @@ pub struct ThermalSpec {
     /// θ of the θ-method: 1 backward Euler (default, monotone), 0.5 Crank–Nicolson.
     #[serde(default = "default_theta")]
     pub theta: f64,
+    /// Scene steps per thermal solve (default 1): the heat sources and the implicit solve run on
+    /// every `interval`-th step, over the time since the last (welding_scenes.md G15). Between
+    /// solves the temperatures are those of the last; the time error is that of a θ-step of
+    /// `interval` scene steps.
+    #[serde(default = "default_interval")]
+    pub interval: usize,
     /// Ambient temperature T∞ of convection and radiation [K].
     #[serde(default = "default_ambient")]
     pub ambient: f64,
@@ -213,6 +222,13 @@ impl ThermalSpec {
                 "thermal.theta",
                 self.theta,
                 "must be in [0.5, 1] (1 backward Euler, 0.5 Crank–Nicolson; below 0.5 the θ-method is only conditionally stable)",
+            ));
+        }
+        if self.interval == 0 {
+            return Err(SceneError::invalid(
+                "thermal.interval",
+                0,
+                "must be ≥ 1 (scene steps per thermal solve)",
             ));
         }
         positive("thermal.ambient", self.ambient)?;

@@ -1,9 +1,11 @@
-//! Per-particle thermal state that changes outside the heat equation: the state particles start
-//! with (at set-up and when appended) and the kind changes of melting and solidification.
+//! Thermal state that changes outside the heat equation: the state particles start with (at
+//! set-up and when appended), the kind changes of melting and solidification, and the count of
+//! scene steps towards the next solve (`thermal.interval`).
 
 use super::{Phase, Thermal, ThermalSpec};
 use crate::particles::{Kind, Particles, Vector};
 use crate::setup::Setup;
+use crate::state::{StateError, StateReader, StateWriter};
 
 /// The thermal state particle `a` starts with, if its material has thermal properties: reservoir
 /// flag, volume source, enthalpy and temperature — from its body's `[[thermal.bodies]]` entry, or
@@ -120,5 +122,36 @@ impl<const D: usize> Thermal<D> {
             ph.liquid_fraction(parts.thermal.enthalpy[a]),
             parts.thermal.molten_once[a],
         )
+    }
+}
+
+impl<const D: usize> Thermal<D> {
+    /// Counts a scene step of length `dt` towards the next solve: the time since the last solve
+    /// when this step is due (every `thermal.interval`-th step), `None` otherwise.
+    pub fn due(&mut self, dt: f64) -> Option<f64> {
+        let (steps, time) = self.pending;
+        let (steps, time) = (steps + 1, time + dt);
+        if steps >= self.spec.interval {
+            self.pending = (0, 0.0);
+            Some(time)
+        } else {
+            self.pending = (steps, time);
+            None
+        }
+    }
+
+    /// The steps and time counted since the last solve (a checkpoint's part of the module).
+    pub fn write_state(&self, w: &mut StateWriter) {
+        w.u64("thermal.pending_steps", self.pending.0 as u64);
+        w.f64("thermal.pending_time", self.pending.1);
+    }
+
+    /// Reads what [`Thermal::write_state`] wrote.
+    pub fn read_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.pending = (
+            r.u64("thermal.pending_steps")? as usize,
+            r.f64("thermal.pending_time")?,
+        );
+        Ok(())
     }
 }
