@@ -4,6 +4,7 @@
 
 mod checkpoint;
 mod motion;
+mod neighbours;
 mod outcome;
 mod record;
 mod sources;
@@ -111,6 +112,8 @@ pub struct Simulation<const D: usize> {
     pub kernel: Kernel<D>,
     /// Neighbour list of the current step, shared by all modules.
     pub neighbours: NeighbourList,
+    /// The positions and radius it was built from ([`Simulation::refresh_neighbours`]).
+    list_built_from: (Vec<Vector<D>>, f64),
     /// The kernel terms of its entries, for the fluid's passes (empty without a fluid).
     pair_geometry: PairGeometry<D>,
     /// Evaluate the kernel terms of the step's pairs once (the default), or in every pass: the
@@ -231,6 +234,7 @@ impl<const D: usize> Simulation<D> {
             domain,
             kernel,
             neighbours: NeighbourList::default(),
+            list_built_from: (Vec::new(), f64::NAN),
             pair_geometry: PairGeometry::default(),
             pair_cache: true,
             t: 0.0,
@@ -313,14 +317,6 @@ impl<const D: usize> Simulation<D> {
         dt.max(f64::MIN_POSITIVE)
     }
 
-    /// Radius of the step's neighbour list: the kernel support, or the DEM's (which is the kernel
-    /// support unless the scene has grains alone, see [`Simulation::new`]).
-    pub fn list_radius(&self) -> f64 {
-        self.dem
-            .as_ref()
-            .map_or(self.kernel.support(), |dem| dem.list_radius)
-    }
-
     /// Takes one step of the length [`Simulation::next_dt`] chooses.
     pub fn step_once(&mut self) -> Result<StepRecord, SimError> {
         let dt = self.next_dt();
@@ -333,30 +329,10 @@ impl<const D: usize> Simulation<D> {
         self.body_forces.apply(&self.particles, &mut self.loads);
     }
 
-    /// The pressure system the fluid's scheme would solve in a step of length `dt` from the
-    /// current state (benchmarks, `isph bench ppe --export`); `None` without a fluid or for a
-    /// scheme without one. The state is not advanced (the loads are the body forces only: a DEM
-    /// drag reaction is not computed).
-    pub fn pressure_system(&mut self, dt: f64) -> Option<crate::fluid::ppe::PpeSystem> {
-        self.neighbours = NeighbourList::build(&self.particles.x, self.list_radius(), &self.domain);
-        self.body_loads();
-        let mut parts = self.particles.clone();
-        let pairs = Pairs {
-            x: &self.particles.x,
-            nl: &self.neighbours,
-            kernel: &self.kernel,
-            domain: &self.domain,
-            geometry: None,
-        };
-        let fluid = self.fluid.as_mut()?;
-        grain_fluid::update_cells(&mut parts, &pairs, fluid.core.lattice_sum);
-        fluid.pressure_system(&mut parts, &pairs, &self.loads, dt)
-    }
-
     /// One time step: neighbour search once, then every enabled module in order.
     pub fn advance(&mut self, dt: f64) -> Result<StepRecord, SimError> {
         let t0 = Instant::now();
-        self.neighbours = NeighbourList::build(&self.particles.x, self.list_radius(), &self.domain);
+        self.refresh_neighbours();
         // Before a start trigger fires only heat flows: no grain, fluid or driven body moves.
         let moving = self.motion_started.is_some();
         // The fluid visits the pairs a dozen times a step; the DEM and the thermal step once or
