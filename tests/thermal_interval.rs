@@ -148,8 +148,7 @@ fn a_restart_in_the_middle_of_an_interval_goes_on_as_the_run() {
 #[test]
 fn an_interval_of_zero_is_refused() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/conduction_slab.toml");
-    let err = Scene::load(&path, &["thermal.interval=0".to_string()])
-        .err()
-        .expect("interval 0 accepted");
+    let err =
+        Scene::load(&path, &["thermal.interval=0".to_string()]).expect_err("interval 0 accepted");
     assert!(err.to_string().contains("thermal.interval"), "{err}");
 }
