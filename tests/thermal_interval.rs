@@ -103,7 +103,8 @@ fn a_melting_block_solved_every_fourth_step_conserves_its_heat() {
         reports.len(),
         (stored - net).abs() / heat_in
     );
-    assert!(reports.len() * 4 <= records.len() && records.len() < reports.len() * 4 + 4);
+    // Every fourth step and the last.
+    assert_eq!(reports.len(), records.len().div_ceil(4));
     assert!(molten > 0, "nothing melted");
     assert!(worst < 1e-10, "worst balance {worst}");
     assert!(
@@ -151,4 +152,39 @@ fn an_interval_of_zero_is_refused() {
     let err =
         Scene::load(&path, &["thermal.interval=0".to_string()]).expect_err("interval 0 accepted");
     assert!(err.to_string().contains("thermal.interval"), "{err}");
+}
+
+/// The step that ends the run solves whatever the count: the slab at 0.5-s steps with
+/// `interval = 4` to 5 s (10 steps) solves at steps 4, 8 and 10, so its end state holds the heat
+/// of the whole 5 s; and it equals the slab solved at steps of 2, 2 and 1 s, to 1e-9 K.
+#[test]
+fn the_last_step_of_a_run_always_solves() {
+    let mut sim = Simulation::<2>::new(load(
+        "cases/conduction_slab.toml",
+        &["time.dt=0.5", "thermal.interval=4", "time.t_end=5.0"],
+    ))
+    .unwrap();
+    let records = run(&mut sim);
+    let solved: Vec<usize> = (0..records.len())
+        .filter(|&i| records[i].thermal.is_some())
+        .map(|i| i + 1)
+        .collect();
+    assert_eq!(solved, vec![4, 8, 10]);
+    let mut steps =
+        Simulation::<2>::new(load("cases/conduction_slab.toml", &["time.t_end=5.0"])).unwrap();
+    for dt in [2.0, 2.0, 1.0] {
+        steps.advance(dt).unwrap();
+    }
+    let (a, b) = (
+        &sim.particles.thermal.temperature,
+        &steps.particles.thermal.temperature,
+    );
+    let worst = (0..a.len())
+        .filter(|&i| sim.particles.thermal.active[i])
+        .map(|i| (a[i] - b[i]).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "slab to 5 s, interval 4: solves at steps {solved:?}; against 2 + 2 + 1 s: {worst:.3e} K"
+    );
+    assert!(worst < 1e-9, "{worst} K");
 }

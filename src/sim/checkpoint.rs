@@ -5,8 +5,8 @@
 //! The state is every particle column (each module keeps its per-particle state there), the
 //! loop's time, step and counters, the next frame's time, and what modules carry between steps
 //! outside the particles: the DEM's springs and last accelerations, a scheme's first-step flag,
-//! the droplet emitter's count and the weld bead's rise. Everything else is rebuilt from the
-//! scene, which the run file holds.
+//! the droplet emitter's count, the weld bead's rise and the thermal steps since the last solve
+//! (`thermal.interval`). Everything else is rebuilt from the scene, which the run file holds.
 
 use super::{SimError, Simulation};
 use crate::particles::Particles;

@@ -406,7 +406,8 @@ impl<const D: usize> Simulation<D> {
             record.fluid = Some(report.map_err(|source| SimError::Fluid { t: self.t, source })?);
         }
         if let Some(thermal) = &mut self.thermal
-            && let Some(dt_heat) = thermal.due(dt)
+            && let Some(dt_heat) =
+                thermal.due(dt, record.t >= self.scene.time.t_end * (1.0 - 1e-12))
         {
             let input = sources::SourceInput {
                 parts: &self.particles,

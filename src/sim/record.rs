@@ -27,7 +27,8 @@ pub struct StepRecord {
     /// The fluid's report, when the scene has `[fluid]`.
     #[serde(flatten)]
     pub fluid: Option<FluidReport>,
-    /// The thermal module's report, when the scene has `[thermal]`.
+    /// The thermal module's report, when the scene has `[thermal]` and the step solved it (every
+    /// step unless `thermal.interval` > 1).
     #[serde(flatten)]
     pub thermal: Option<ThermalReport>,
     /// With `time.start_after_melted`: whether motion is still held after this step.

@@ -127,11 +127,12 @@ impl<const D: usize> Thermal<D> {
 
 impl<const D: usize> Thermal<D> {
     /// Counts a scene step of length `dt` towards the next solve: the time since the last solve
-    /// when this step is due (every `thermal.interval`-th step), `None` otherwise.
-    pub fn due(&mut self, dt: f64) -> Option<f64> {
+    /// when this step is due (every `thermal.interval`-th step, and the step that ends the run,
+    /// `ends_run`, so that the run's end state holds all its heat), `None` otherwise.
+    pub fn due(&mut self, dt: f64, ends_run: bool) -> Option<f64> {
         let (steps, time) = self.pending;
         let (steps, time) = (steps + 1, time + dt);
-        if steps >= self.spec.interval {
+        if steps >= self.spec.interval || ends_run {
             self.pending = (0, 0.0);
             Some(time)
         } else {
