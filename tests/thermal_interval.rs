@@ -24,14 +24,13 @@ fn run<const D: usize>(sim: &mut Simulation<D>) -> Vec<StepRecord> {
     records
 }
 
-/// Σ m h over the particles with a temperature [J (per metre in 2-D)]: the stored heat, summed
-/// here from the particles, not taken from the module's report.
+/// Σ m h over the particles ([`isph::thermal::Thermal::stored_energy`]), not the per-solve
+/// figures of the module's report.
 fn stored_heat<const D: usize>(sim: &Simulation<D>) -> f64 {
-    let p = &sim.particles;
-    (0..p.len())
-        .filter(|&a| p.thermal.active[a])
-        .map(|a| p.mass[a] * p.thermal.enthalpy[a])
-        .sum()
+    sim.thermal
+        .as_ref()
+        .expect("a thermal scene")
+        .stored_energy(&sim.particles)
 }
 
 /// The slab of `cases/conduction_slab.toml` (faces stepped 300 → 400 K, 40 s) with scene steps of

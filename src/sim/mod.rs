@@ -405,9 +405,9 @@ impl<const D: usize> Simulation<D> {
             let report = fluid.step(&mut self.particles, &pairs, &self.loads, dt);
             record.fluid = Some(report.map_err(|source| SimError::Fluid { t: self.t, source })?);
         }
+        let ends_run = self.run_ends(record.t, record.step);
         if let Some(thermal) = &mut self.thermal
-            && let Some(dt_heat) =
-                thermal.due(dt, record.t >= self.scene.time.t_end * (1.0 - 1e-12))
+            && let Some(dt_heat) = thermal.due(dt, ends_run)
         {
             let input = sources::SourceInput {
                 parts: &self.particles,
@@ -495,7 +495,6 @@ impl<const D: usize> Simulation<D> {
         let start = Instant::now();
         let t_end = self.scene.time.t_end;
         let interval = self.scene.time.output_interval;
-        let max_steps = self.scene.time.max_steps.unwrap_or(u64::MAX);
         let checkpoint_every = (self.scene.time.checkpoint_interval)
             .unwrap_or(crate::scene::TimeSpec::DEFAULT_CHECKPOINT_INTERVAL);
         let mut last_checkpoint = Instant::now();
@@ -518,7 +517,7 @@ impl<const D: usize> Simulation<D> {
             if stop.load(Ordering::Relaxed) {
                 break Status::Interrupted;
             }
-            if self.t >= t_end * (1.0 - 1e-12) || self.step >= max_steps {
+            if self.run_ends(self.t, self.step) {
                 break Status::Completed;
             }
             let dt = self.next_dt();

@@ -1,5 +1,5 @@
-//! The step's neighbour list: its radius, and its rebuild only when the positions it was built
-//! from have changed.
+//! The step's neighbour list (its radius, and its rebuild only when the positions it was built
+//! from have changed) and where a run ends.
 
 use super::Simulation;
 use crate::coupling::grain_fluid;
@@ -26,7 +26,15 @@ impl<const D: usize> Simulation<D> {
             return;
         }
         self.neighbours = NeighbourList::build(&self.particles.x, radius, &self.domain);
-        self.list_built_from = (self.particles.x.clone(), radius);
+        self.list_built_from.0.clone_from(&self.particles.x);
+        self.list_built_from.1 = radius;
+    }
+
+    /// A run at time `t` after `step` steps has ended: `time.t_end` reached (to round-off) or
+    /// `time.max_steps` taken. The loop stops there, and the thermal interval solves that step.
+    pub(super) fn run_ends(&self, t: f64, step: u64) -> bool {
+        let time = &self.scene.time;
+        t >= time.t_end * (1.0 - 1e-12) || step >= time.max_steps.unwrap_or(u64::MAX)
     }
 
     /// The pressure system the fluid's scheme would solve in a step of length `dt` from the

@@ -100,7 +100,7 @@ impl Phase {
                 let width = plateau_width(hs, hl);
                 if t < tm {
                     self.c_solid * t
-                } else if t > tm + width || hl == hs {
+                } else if t > tm + width {
                     hl + self.c_liquid * (t - tm - width).max(0.0)
                 } else if t == tm {
                     hs + liquid_fraction.clamp(0.0, 1.0) * (hl - hs)
