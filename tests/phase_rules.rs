@@ -458,3 +458,77 @@ initial = 300.0
     assert_eq!(unconverged, 0);
     assert!(worst < 1e-10, "{worst}");
 }
+
+/// A frame's `state` names each particle's state of matter, on the timeline the enthalpy gives
+/// analytically ([`heated`]): the plate (`melts_to = "none"`) is solid until T_m (10 ms), mushy on
+/// its plateau, molten from 20 ms; the flux the same, fluid once molten. A third block starts fully
+/// liquid at T_m and is cooled at −P: it is molten (fluid) while it gives up its latent heat
+/// (ρL/P = 10 ms) and re-solidified slag after — not powder, though it was never seen melting.
+#[test]
+fn frames_name_each_particles_state_of_matter() {
+    use isph::thermal::PhaseState;
+    let text = TWO_BLOCKS.to_string()
+        + r#"
+[[bodies]]
+name = "pool"
+kind = "fluid"
+material = "flux"
+shape = { type = "box", min = [0.0, 0.012], max = [0.005, 0.017] }
+[[thermal.bodies]]
+body = "pool"
+initial = 310.0
+liquid_fraction = 1.0
+power = -1e6
+"#;
+    let scene = Scene::parse(&text, "three blocks", &[]).unwrap();
+    scene.validate().unwrap();
+    let mut sim = Simulation::<2>::new(scene).unwrap();
+    let state_of = |sim: &Simulation<2>, body: u16| -> Vec<Option<PhaseState>> {
+        let frame = sim.frame();
+        let state = frame
+            .field("state")
+            .expect("a thermal run's frames carry `state`");
+        (0..sim.particles.len())
+            .filter(|&i| sim.particles.body[i] == body)
+            .map(|i| PhaseState::from_code(state.get(i)))
+            .collect()
+    };
+    let mut seen = [0usize; 3];
+    for _ in 0..40 {
+        sim.step_once().unwrap();
+        let t = sim.t;
+        // The steps that end exactly on a kink of the timeline may fall either side by round-off.
+        if [0.01, 0.02].iter().any(|k| (t - k).abs() < 1e-9) {
+            continue;
+        }
+        let (_, fl) = heated(t);
+        let heating = if fl <= 0.0 {
+            PhaseState::Solid
+        } else if fl < 1.0 {
+            PhaseState::Mushy
+        } else {
+            PhaseState::Molten
+        };
+        for body in [0, 1] {
+            assert!(
+                state_of(&sim, body).iter().all(|s| *s == Some(heating)),
+                "t = {t:.4}: body {body} not all {heating:?}"
+            );
+        }
+        // Cooling from the top of the plateau: f_l = 1 − t/10 ms; fluid until f_l reaches 0.
+        let cooled = if t < 0.01 {
+            PhaseState::Molten
+        } else {
+            PhaseState::Resolidified
+        };
+        let pool = state_of(&sim, 2);
+        assert!(
+            pool.iter().all(|s| *s == Some(cooled)),
+            "t = {t:.4}: pool {:?}, expected {cooled:?}",
+            pool[0]
+        );
+        seen[heating as usize % 3] += 1;
+    }
+    // Every state of the heating timeline was seen.
+    assert!(seen.iter().all(|&n| n > 0), "{seen:?}");
+}

@@ -58,11 +58,13 @@
 pub mod analytic;
 pub mod enthalpy;
 pub mod paths;
+pub mod phase_state;
 mod report;
 pub mod spec;
 mod state;
 mod terms;
 
+pub use phase_state::PhaseState;
 pub use report::ThermalReport;
 pub use spec::ThermalSpec;
 
@@ -76,7 +78,7 @@ use paths::PairPaths;
 use rayon::prelude::*;
 use spec::Face;
 use sprs::CsMat;
-use state::initial_state;
+use state::{initial_state, molten_at_start};
 use std::time::Instant;
 use terms::{FaceLoad, Plane, Surface, Term};
 
@@ -196,13 +198,19 @@ impl<const D: usize> Thermal<D> {
         let solver = spec
             .solver
             .build(spec.tolerance, spec.max_iterations.unwrap_or(10_000));
+        let molten_once = (0..n)
+            .map(|a| {
+                active[a]
+                    && molten_at_start(phases[parts.material[a] as usize].as_ref(), fixed[a], h[a])
+            })
+            .collect();
         parts.thermal = ThermalColumns {
             active,
             fixed,
             power,
             enthalpy: h,
             temperature,
-            molten_once: vec![false; n],
+            molten_once,
         };
         Thermal {
             melts_to_fluid: (0..setup.materials.len())
@@ -240,26 +248,6 @@ impl<const D: usize> Thermal<D> {
         self.phases[parts.material[a] as usize]
             .as_ref()
             .expect("active particles have a phase")
-    }
-
-    /// The per-particle fields the thermal module writes to frames: `temperature`,
-    /// `liquid_fraction` and, with `molten_once`, the flag of what has been fully molten at some
-    /// step (1; re-solidified slag among flux grains).
-    pub fn frame_fields(&self, parts: &Particles<D>, molten_once: bool) -> Vec<(String, Vec<f64>)> {
-        let mut fields = vec![
-            ("temperature".to_string(), parts.thermal.temperature.clone()),
-            ("liquid_fraction".to_string(), self.liquid_fraction(parts)),
-        ];
-        if molten_once {
-            let molten = parts
-                .thermal
-                .molten_once
-                .iter()
-                .map(|&m| if m { 1.0 } else { 0.0 })
-                .collect();
-            fields.push(("molten_once".to_string(), molten));
-        }
-        fields
     }
 
     /// Liquid fraction per particle (NaN where inactive).

@@ -44,6 +44,13 @@ pub(super) fn initial_state<const D: usize>(
     ))
 }
 
+/// Whether a particle with enthalpy `h` of `phase` (None: no thermal state) starts fully molten:
+/// it then counts as molten once from the start, as [`Thermal::update_kinds`] would mark it, so
+/// a pool or a droplet that starts liquid and freezes is re-solidified, not powder.
+pub(super) fn molten_at_start(phase: Option<&Phase>, fixed: bool, h: f64) -> bool {
+    phase.is_some_and(|ph| !fixed && ph.melting_point.is_some() && ph.liquid_fraction(h) >= 1.0)
+}
+
 impl<const D: usize> Thermal<D> {
     /// Gives particles appended since the last call their thermal state
     /// ([`crate::sim::Simulation::append`]): their body's, or `temperature` [K] for all of them
@@ -61,7 +68,9 @@ impl<const D: usize> Thermal<D> {
             th.power.push(power);
             th.enthalpy.push(h);
             th.temperature.push(t);
-            th.molten_once.push(false);
+            let phase = self.phases[parts.material[a] as usize].as_ref();
+            th.molten_once
+                .push(state.is_some() && molten_at_start(phase, fixed, h));
             if state.is_some() {
                 brought += parts.mass[a] * h;
             }
