@@ -120,12 +120,8 @@ fn frame_body<const D: usize>(
     let key = format!("bodies[{bi}].shape");
     let bad = |what: String| SceneError::invalid(format!("{key}.file"), file, what);
     let run = RunFile::open(Path::new(file)).map_err(|e| bad(e.to_string()))?;
-    let meta = run.metadata().map_err(|e| bad(e.to_string()))?;
-    let text = meta
-        .get("isph")
-        .and_then(|m| m.get("scene"))
-        .ok_or_else(|| bad("the run file holds no scene (not written by `isph run`)".into()))?;
-    let earlier = Scene::parse(text, file, &[]).map_err(|e| bad(e.to_string()))?;
+    let text = run.scene_text().map_err(|e| bad(e.to_string()))?;
+    let earlier = Scene::parse(&text, file, &[]).map_err(|e| bad(e.to_string()))?;
     if earlier.dim != D {
         return Err(bad(format!(
             "the run is {}-D, this scene {D}-D",
@@ -146,15 +142,7 @@ fn frame_body<const D: usize>(
             format!("must name a body of the run's scene, one of {names:?}"),
         ));
     };
-    let mut chosen = None;
-    run.for_each_frame(|frame| {
-        // Frame times are stored in whole nanoseconds.
-        if time.is_none_or(|t| frame.t <= t + 1e-9) {
-            chosen = Some(frame);
-        }
-        Ok(())
-    })
-    .map_err(|e| bad(e.to_string()))?;
+    let chosen = run.frame_at(time).map_err(|e| bad(e.to_string()))?;
     let frame = chosen.ok_or_else(|| {
         bad(match time {
             Some(t) => format!("the run has no frame at or before t = {t} s"),

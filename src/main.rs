@@ -1,9 +1,10 @@
 //! `isph` command line: parses arguments and calls the library.
 
+mod inspect;
+
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
-use isph::output::vtk::VtkSeries;
-use isph::output::{Frame, OutputError, RunFile};
+use isph::output::{Frame, OutputError};
 use isph::scene::Scene;
 use isph::sim::{Observer, Status};
 use isph::study;
@@ -157,6 +158,52 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The flux-melting paper's probes on a run: slag thickness along the travel (x) in a band
+    /// of y, its transverse profile, and the flux bed's height against the first frame (CSV, PNG).
+    Slag {
+        /// MCAP run file (3-D).
+        file: PathBuf,
+        /// The frame at or before this time [s] (default: the last).
+        #[arg(long)]
+        time: Option<f64>,
+        /// The flux body (default: the scene's only grain body).
+        #[arg(long)]
+        body: Option<String>,
+        /// Band of y the profiles along x are taken in, y=CENTRE±HALF [m] (or CENTRE+-HALF;
+        /// default: the body's middle ± d/2).
+        #[arg(long, value_parser = study::slag::parse_band)]
+        band: Option<(f64, f64)>,
+        /// Bin width [m] (default: the grain diameter).
+        #[arg(long)]
+        bin: Option<f64>,
+        /// x of the transverse profile [m] (default: the middle of the slag).
+        #[arg(long)]
+        section_x: Option<f64>,
+        /// Body whose mean x is the arc; slag is taken behind it (default: the bead's carrier).
+        #[arg(long)]
+        carrier: Option<String>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Cross-section of a frame: particles near a plane, coloured by temperature band (split at
+    /// the melting points) and by body and state (PNG, CSV).
+    Section {
+        /// MCAP run file.
+        file: PathBuf,
+        /// The frame at or before this time [s] (default: the last).
+        #[arg(long)]
+        time: Option<f64>,
+        /// The plane, AXIS=VALUE [m], e.g. y=0.0034 (3-D; default: y through the middle).
+        #[arg(long, value_parser = study::section::parse_plane)]
+        plane: Option<(usize, f64)>,
+        /// Half thickness of the slice [m] (default dx/2).
+        #[arg(long)]
+        half_thickness: Option<f64>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Benchmarks (release build), each with its baseline from the same run.
     Bench {
         /// What to measure.
@@ -211,8 +258,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                 (None, None) => bail!("give a scene file or --restart RUN.mcap"),
             }
         }
-        Cmd::Check { scene, set } => check(&scene, &set),
-        Cmd::Info { file, scene } => info(&file, scene),
+        Cmd::Check { scene, set } => inspect::check(&scene, &set),
+        Cmd::Info { file, scene } => inspect::info(&file, scene),
         Cmd::Repair { file, out } => {
             let s = isph::output::restart::repair(&file, &out)?;
             println!(
@@ -224,7 +271,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Cmd::Export { file, vtk } => export(&file, &vtk),
+        Cmd::Export { file, vtk } => inspect::export(&file, &vtk),
         Cmd::Validate {
             case,
             scene,
@@ -285,6 +332,42 @@ fn dispatch(cli: Cli) -> Result<()> {
                 "{}",
                 study::converge::study(&base, &dx, dt_exponent, &out, &stop, &log)?
             );
+            Ok(())
+        }
+        Cmd::Slag {
+            file,
+            time,
+            body,
+            band,
+            bin,
+            section_x,
+            carrier,
+            out,
+        } => {
+            let opts = study::slag::SlagOptions {
+                time,
+                body,
+                band,
+                bin,
+                section_x,
+                carrier,
+            };
+            print!("{}", study::slag::study(&file, &opts, &out)?);
+            Ok(())
+        }
+        Cmd::Section {
+            file,
+            time,
+            plane,
+            half_thickness,
+            out,
+        } => {
+            let opts = study::section::SectionOptions {
+                time,
+                plane,
+                half_thickness,
+            };
+            print!("{}", study::section::study(&file, &opts, &out)?);
             Ok(())
         }
         Cmd::Bench {
@@ -456,141 +539,4 @@ fn report_outcome(outcome: isph::sim::RunOutcome, out: &Path, quiet: bool) -> Re
             out.display()
         ),
     }
-}
-
-fn check(scene_path: &Path, set: &[String]) -> Result<()> {
-    let scene = load(scene_path, set)?;
-    let report = isph::run::check(&scene)?;
-    println!(
-        "scene `{}`: {}-D, dx = {} m, kernel {}, h = {} dx",
-        scene.name.as_deref().unwrap_or(""),
-        scene.dim,
-        scene.dx,
-        scene.kernel.name(),
-        scene.h_over_dx
-    );
-    if let Some(d) = &scene.description {
-        println!("  {d}");
-    }
-    println!("bodies:");
-    for (name, kind, n) in &report.bodies {
-        println!("  {name:<20} {:<7} {n:>10} particles", kind.name());
-    }
-    println!("  {:<28} {:>10} particles", "total", report.particles);
-    println!(
-        "memory estimate: {:.1} MiB (state, neighbour list and, with a fluid, pair cache)",
-        report.memory_bytes / (1u64 << 20) as f64
-    );
-    if report.ppe_matrix_bytes > 0.0 {
-        println!(
-            "  PPE matrix: {:.1} MiB; a Cholesky factor holds about 5-10x that in 2-D and far more in 3-D (see `isph bench ppe`)",
-            report.ppe_matrix_bytes / (1u64 << 20) as f64
-        );
-    }
-    if report.physics.is_empty() {
-        println!("physics: none (nothing moves)");
-    } else {
-        println!("physics: {}", report.physics.join(", "));
-    }
-    if report.limits.is_empty() {
-        println!("time-step limits: none");
-    } else {
-        println!(
-            "time-step limits (reference speed {:.4} m/s):",
-            report.reference_speed
-        );
-        for l in &report.limits {
-            println!("  {:<11} dt <= {:.4e} s   ({})", l.name, l.dt, l.formula);
-        }
-    }
-    if let Some(spec) = &scene.dem {
-        for line in isph::dem::check_lines(spec, &scene.setup()) {
-            println!("{line}");
-        }
-    }
-    match scene.time.dt {
-        Some(dt) => println!("time step: fixed dt = {dt:e} s"),
-        None if scene.fluid.is_none() && scene.dem.is_some() => {
-            println!("time step: 10 DEM steps (one neighbour list each)")
-        }
-        None => println!(
-            "time step: adaptive, CFL number {}",
-            scene.time.cfl.unwrap_or(isph::timestep::DEFAULT_CFL)
-        ),
-    }
-    println!("ok");
-    Ok(())
-}
-
-fn info(file: &Path, show_scene: bool) -> Result<()> {
-    let rf = RunFile::open(file)?;
-    let s = rf.summary()?;
-    println!("{}", file.display());
-    if let Some(m) = s.metadata.get("isph") {
-        println!(
-            "  written by isph {} — scene `{}`, {}-D, physics: {}",
-            m.get("version").map(String::as_str).unwrap_or("?"),
-            m.get("scene_name").map(String::as_str).unwrap_or("?"),
-            m.get("dim").map(String::as_str).unwrap_or("?"),
-            m.get("physics")
-                .filter(|p| !p.is_empty())
-                .map(String::as_str)
-                .unwrap_or("none"),
-        );
-    }
-    match s.metadata.get("isph.end") {
-        Some(e) => {
-            let status = e.get("status").map(String::as_str).unwrap_or("?");
-            let msg = e.get("message").map(String::as_str).unwrap_or("");
-            println!(
-                "  status: {status}{}{}",
-                if msg.is_empty() { "" } else { " — " },
-                msg
-            );
-        }
-        None if s.truncated => println!(
-            "  status: truncated — the file ends without its footer (the run was killed); what \
-             follows was read from its complete records"
-        ),
-        None => println!("  status: unknown (no end record: the writer did not finish)"),
-    }
-    println!("  channels:");
-    for (topic, schema, count) in &s.channels {
-        println!("    {topic:<14} {schema:<22} {count} messages");
-    }
-    println!(
-        "  particle frames: {} ({} particles)",
-        s.frames, s.particles
-    );
-    if let Some((a, b)) = s.frame_span {
-        println!("  time span: {a:.6e} .. {b:.6e} s");
-    }
-    println!("  diagnostics records (steps): {}", s.steps);
-    if show_scene && let Some(sc) = s.metadata.get("isph").and_then(|m| m.get("scene")) {
-        println!("  scene:\n{sc}");
-    }
-    Ok(())
-}
-
-fn export(file: &Path, dir: &Path) -> Result<()> {
-    let rf = RunFile::open(file)?;
-    let stem = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "frames".into());
-    let mut series =
-        VtkSeries::create(dir, &stem).with_context(|| format!("creating {}", dir.display()))?;
-    let mut io_err = None;
-    rf.for_each_frame(|frame| {
-        if let Err(e) = series.add(&frame) {
-            io_err = Some(e);
-        }
-        Ok(())
-    })?;
-    if let Some(e) = io_err {
-        return Err(e).context(format!("writing into {}", dir.display()));
-    }
-    let (pvd, n) = series.finish()?;
-    println!("wrote {n} .vtu frames and {}", pvd.display());
-    Ok(())
 }

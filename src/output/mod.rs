@@ -3,6 +3,7 @@
 pub mod frame;
 pub mod mcap;
 pub mod plot;
+mod query;
 pub mod restart;
 pub mod vtk;
 

@@ -154,3 +154,89 @@ pub fn line_plot(
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// One group of a scatter plot: legend label, colour and points.
+pub struct Group {
+    /// Legend label.
+    pub name: String,
+    /// Fill colour (RGB).
+    pub color: (u8, u8, u8),
+    /// Points (x, y).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Writes a scatter plot of `groups` to `path` (PNG, 1200 px wide, the height following the
+/// data's aspect ratio so that lengths on both axes are drawn alike), each point a disc whose
+/// diameter is `size` in data units (at least one pixel).
+pub fn scatter_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    groups: &[Group],
+    size: f64,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in groups.iter().flat_map(|g| g.points.iter()) {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if !(x1 >= x0 && y1 >= y0) {
+        return Err(format!("plot {}: nothing to draw", path.display()));
+    }
+    let pad = size.max(1e-12);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let width = 1200u32;
+    let (margin_x, margin_y) = (100.0, 110.0);
+    let plot_w = width as f64 - margin_x;
+    let scale = plot_w / (x1 - x0);
+    let height = ((y1 - y0) * scale + margin_y).clamp(300.0, 1600.0) as u32;
+    let radius = ((size * scale / 2.0).round() as i32).max(1);
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()
+        .map_err(|e| err(&e))?;
+    for g in groups.iter().filter(|g| !g.points.is_empty()) {
+        let color = RGBColor(g.color.0, g.color.1, g.color.2);
+        chart
+            .draw_series(
+                g.points
+                    .iter()
+                    .map(|&p| Circle::new(p, radius, color.filled())),
+            )
+            .map_err(|e| err(&e))?
+            .label(format!("{} ({})", g.name, g.points.len()))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

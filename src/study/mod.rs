@@ -10,6 +10,8 @@ pub mod extremes;
 pub mod heat;
 pub mod lobovsky;
 pub mod reference;
+pub mod section;
+pub mod slag;
 pub mod stability;
 pub mod still_water;
 pub mod validate;
@@ -99,4 +101,29 @@ pub fn step_to_end<const D: usize>(
         after(sim);
     }
     None
+}
+
+/// A run file and the scene it ran, for the probes that read a run's frames.
+pub fn open_run(path: &Path) -> Result<(crate::output::RunFile, crate::scene::Scene), StudyError> {
+    let err = |e: crate::output::OutputError| StudyError::Study(e.to_string());
+    let file = crate::output::RunFile::open(path).map_err(err)?;
+    let text = file.scene_text().map_err(err)?;
+    let scene = crate::scene::Scene::parse(&text, &path.display().to_string(), &[])?;
+    Ok((file, scene))
+}
+
+/// The frame of `file` (read from `path`) at or before `time`, the last one if None.
+pub fn frame_of(
+    file: &crate::output::RunFile,
+    path: &Path,
+    time: Option<f64>,
+) -> Result<crate::output::Frame, StudyError> {
+    file.frame_at(time)
+        .map_err(|e| StudyError::Study(e.to_string()))?
+        .ok_or_else(|| {
+            StudyError::Study(match time {
+                Some(t) => format!("{} has no frame at or before t = {t} s", path.display()),
+                None => format!("{} has no frame", path.display()),
+            })
+        })
 }
