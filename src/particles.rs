@@ -88,6 +88,9 @@ pub struct DemColumns {
     pub inertia: Vec<f64>,
     /// Angular velocity [rad/s] (three components in 2-D too: discs turn about z).
     pub omega: Vec<SVector<f64, 3>>,
+    /// Consecutive scene steps a grain has been calm ([`crate::dem::SleepSpec`]): at
+    /// `sleep.steps` it sleeps until something wakes it (0 for every particle without sleep).
+    pub calm: Vec<u32>,
 }
 
 /// The thermal module's per-particle state (empty without `[thermal]`).
@@ -230,6 +233,7 @@ impl<const D: usize> Particles<D> {
             self.dem.radius.len(),
             self.dem.inertia.len(),
             self.dem.omega.len(),
+            self.dem.calm.len(),
             self.thermal.active.len(),
             self.thermal.fixed.len(),
             self.thermal.power.len(),
@@ -288,6 +292,7 @@ impl<const D: usize> Particles<D> {
         w.f64s("dem.radius", d.radius.iter().copied());
         w.f64s("dem.inertia", d.inertia.iter().copied());
         w.vectors("dem.omega", &d.omega);
+        w.u64s("dem.calm", d.calm.iter().map(|&c| c as u64));
         let t = &self.thermal;
         w.flags("thermal.active", &t.active);
         w.flags("thermal.fixed", &t.fixed);
@@ -333,6 +338,11 @@ impl<const D: usize> Particles<D> {
             radius: r.f64s("dem.radius")?,
             inertia: r.f64s("dem.inertia")?,
             omega: r.vectors::<3>("dem.omega")?,
+            calm: r
+                .u64s("dem.calm")?
+                .into_iter()
+                .map(|c| u32::try_from(c).unwrap_or(u32::MAX))
+                .collect(),
         };
         p.thermal = ThermalColumns {
             active: r.flags("thermal.active")?,

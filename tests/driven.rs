@@ -281,48 +281,32 @@ initial = 300.0
 /// (at the end none lies inside the wire's footprint above z = 1 mm).
 #[test]
 fn a_wire_driven_through_a_bed_pushes_the_grains_aside() {
-    let text = r#"
-dim = 3
-dx = 0.000525
-gravity = [0.0, 0.0, -9.81]
-[domain]
-min = [-0.002, -0.002, -0.002]
-max = [0.0085, 0.0052, 0.0075]
-[time]
-t_end = 0.4
-output_interval = 0.1
-[[materials]]
-name = "flux"
-density = 3230.0
-[[materials]]
-name = "steel"
-density = 7800.0
-[[bodies]]
-name = "powder"
-kind = "grain"
-material = "flux"
-shape = { type = "box", min = [0.0, 0.0, 0.0], max = [0.0063, 0.00315, 0.00315] }
-exclude = [{ type = "cylinder", base = [0.00105, 0.001575, 0.0], axis = [0.0, 0.0, 1.0], radius = 0.0013, length = 0.006 }]
-[[bodies]]
-name = "wire"
-kind = "driven"
-material = "steel"
-motion = { velocity = [0.005, 0.0, 0.0] }
-shape = { type = "cylinder", base = [0.00105, 0.001575, 0.001], axis = [0.0, 0.0, 1.0], radius = 0.00075, length = 0.0042 }
-[[bodies]]
-name = "box"
-kind = "wall"
-material = "flux"
-shape = { type = "container", min = [0.0, 0.0, 0.0], max = [0.0063, 0.00315, 0.0063], layers = 1 }
-[dem]
-steps_per_contact = 20
-[[dem.materials]]
-material = "flux"
-diameter = 0.0005
-stiffness = 100.0
-restitution = 0.5
-friction = 0.1
-"#;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("tests/scenes/wire_through_bed.toml")).unwrap();
+    let (worst, inside, _) = wire_through_bed(&text);
+    assert!(worst < 0.05, "overlap {worst} d");
+    assert_eq!(inside, 0);
+}
+
+/// The same through a bed whose grains sleep where nothing disturbs them (`[dem.sleep]` at 1e-5
+/// m/s, no sleep within 1 mm of the wire): the wire's wake wakes what it reaches, and the same
+/// bounds hold. The bed is small and the wire stirs all of it: its grains sleep at times, not
+/// for long.
+#[test]
+fn a_wire_driven_through_a_sleeping_bed_pushes_the_grains_aside() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("tests/scenes/wire_through_bed.toml")).unwrap()
+        + "\n[dem.sleep]\nspeed = 1e-5\nsteps = 20\ndistance = 0.001\n";
+    let (worst, inside, asleep) = wire_through_bed(&text);
+    assert!(worst < 0.05, "overlap {worst} d");
+    assert_eq!(inside, 0);
+    assert!(asleep > 0.0, "no grain ever slept");
+}
+
+/// Runs the wire-through-bed scene `text` to its 0.4 s: the largest grain–wire overlap over d at
+/// any step, the grains inside the wire's footprint above z = 1 mm at the end, and the largest
+/// share of the grains asleep at once.
+fn wire_through_bed(text: &str) -> (f64, usize, f64) {
     let scene = Scene::parse(text, "wire through bed", &[]).unwrap();
     scene.validate().unwrap();
     let mut sim = Simulation::<3>::new(scene).unwrap();
@@ -334,9 +318,15 @@ friction = 0.1
     assert_eq!(wire.len(), 9 * 8);
     let reach = 0.25e-3 + 0.5 * 0.000525;
     let mut worst = 0.0f64;
+    let mut most_asleep = 0.0f64;
     while sim.t < 0.4 * (1.0 - 1e-12) {
         sim.step_once().unwrap();
         let p = &sim.particles;
+        let asleep = grains
+            .iter()
+            .filter(|&&g| p.dem.calm.get(g).is_some_and(|&c| c >= 20))
+            .count();
+        most_asleep = most_asleep.max(asleep as f64 / grains.len() as f64);
         for &g in &grains {
             for &w in &wire {
                 worst = worst.max((reach - (p.x[g] - p.x[w]).norm()) / 0.5e-3);
@@ -360,11 +350,10 @@ friction = 0.1
         })
         .count();
     println!(
-        "wire through bed: largest grain-wire overlap {:.4} d, {inside} grains inside the wire",
+        "wire through bed: largest grain-wire overlap {:.4} d, {inside} grains inside the wire, at most {most_asleep:.3} of them asleep",
         worst.max(0.0)
     );
-    assert!(worst < 0.05, "overlap {worst} d");
-    assert_eq!(inside, 0);
+    (worst, inside, most_asleep)
 }
 
 /// A grain (d 0.5 mm) beside a driven site (Δx = 0.525 mm) with `motion` = { `motion` }, no

@@ -36,12 +36,13 @@ pub mod contact;
 mod memory;
 mod pairs;
 mod report;
+mod sleep;
 mod state;
 pub use report::{DemError, DemReport, MAX_STEPS_PER_LIST, MAX_SUBSTEPS};
 use state::particle_state;
 pub mod spec;
 
-pub use spec::{DemMaterial, DemSpec, check_lines, grain_mass};
+pub use spec::{DemMaterial, DemSpec, SleepSpec, check_lines, grain_mass};
 
 use crate::operators::Pairs;
 use crate::particles::{DemColumns, Kind, Particles, Vector};
@@ -119,6 +120,8 @@ pub struct Dem<const D: usize> {
     margin: f64,
     /// Particle spacing Δx [m] (the contact radius Δx/2 of boundary particles).
     dx: f64,
+    /// When grains sleep (None: never).
+    sleep: Option<SleepSpec>,
 }
 
 /// A number in [0, 1) from `seed` (SplitMix64, Steele et al. 2014).
@@ -236,6 +239,7 @@ impl<const D: usize> Dem<D> {
             radius,
             inertia,
             omega: vec![V3::zeros(); n],
+            calm: vec![0; n],
         };
         Ok(Dem {
             external_force: vec![Vector::<D>::zeros(); n],
@@ -269,6 +273,7 @@ impl<const D: usize> Dem<D> {
             list_radius,
             margin,
             dx: setup.dx,
+            sleep: spec.sleep,
         })
     }
 
@@ -322,6 +327,7 @@ impl<const D: usize> Dem<D> {
             }
         }
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
+        let woken = self.wake(parts, pairs, &grains);
         // Driven partners move during the sub-steps as they do over the step (x + v τ), so that a
         // grain meets a rising or travelling partner gradually, not by a jump of v Δt at the end
         // of the step; they are put back at the end, and the loop moves them for every module.
@@ -370,25 +376,27 @@ impl<const D: usize> Dem<D> {
         let mut forces_s = 0.0;
         let mut x_ref: Vec<Vector<D>> = grains.iter().map(|&a| parts.x[a]).collect();
         let mut driven_ref = driven_start.clone();
-        if !self.primed || !self.external_loads.is_empty() {
-            // (With a fluid the loads change between steps: the first kick needs this step's.)
-            self.evaluate(
-                &grains,
-                parts,
-                pairs,
-                0.0,
-                &mut contacts_total,
-                &mut max_overlap,
-            );
-            self.primed = true;
-        }
-        // This step's grains as a mask over all particles, for the parallel integration loops.
+        // This step's awake grains as a mask over all particles, for the parallel integration
+        // loops and the force evaluation (pairs of sleeping partners exert nothing).
         let mut moving = vec![false; parts.len()];
         for &a in &grains {
-            moving[a] = true;
+            moving[a] = !self.asleep(parts, a);
+        }
+        if !self.primed || !self.external_loads.is_empty() || woken > 0 {
+            // (With a fluid the loads change between steps: the first kick needs this step's.)
+            let (count, overlap) = self.evaluate(&grains, &moving, parts, pairs, 0.0);
+            contacts_total = count;
+            max_overlap = max_overlap.max(overlap);
+            self.primed = true;
         }
         let mut half = vec![(Vector::<D>::zeros(), V3::zeros()); parts.len()];
-        for _ in 0..substeps {
+        // A bed that sleeps whole has nothing to integrate.
+        let substeps_run = if grains.iter().any(|&a| moving[a]) {
+            substeps
+        } else {
+            0
+        };
+        for _ in 0..substeps_run {
             // Kick and drift; during the force evaluation the grain holds the predicted velocity
             // v½ + ½Δt a, which the dashpots and the tangential spring use.
             parts
@@ -433,14 +441,9 @@ impl<const D: usize> Dem<D> {
                 driven_ref = driven.iter().map(|&a| parts.x[a]).collect();
             }
             let t_forces = Instant::now();
-            self.evaluate(
-                &grains,
-                parts,
-                pairs,
-                h,
-                &mut contacts_total,
-                &mut max_overlap,
-            );
+            let (count, overlap) = self.evaluate(&grains, &moving, parts, pairs, h);
+            contacts_total = count;
+            max_overlap = max_overlap.max(overlap);
             forces_s += t_forces.elapsed().as_secs_f64();
             for (k, load) in self.external_loads.iter().enumerate() {
                 if let Some(l) = load {
@@ -475,6 +478,7 @@ impl<const D: usize> Dem<D> {
                 });
             }
         }
+        let asleep = self.settle(parts, pairs, &grains);
         let mut drag_total = Vector::<D>::zeros();
         self.mean_drag = drag_impulse.iter().map(|j| j / dt).collect();
         for (load, mean) in self.external_loads.iter().zip(&self.mean_drag) {
@@ -511,6 +515,8 @@ impl<const D: usize> Dem<D> {
             dem_contacts: contacts_total,
             dem_max_overlap_ratio: max_overlap,
             dem_kinetic_energy: kinetic,
+            dem_asleep: asleep,
+            dem_woken: woken,
             dem_immersed_grains: immersed,
             dem_fluid_drag: drag_total.iter().copied().collect(),
             wall_dem_slots_s: slots_s,

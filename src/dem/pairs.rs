@@ -66,17 +66,18 @@ impl<const D: usize> Dem<D> {
     }
 
     /// Forces at the current state: new accelerations, angular accelerations and springs (advanced
-    /// by `h`), the contact count and the largest overlap ratio. Each pair is evaluated once; a
-    /// grain sums the pairs it heads (+F) and those it is the partner of (−F).
+    /// by `h`); returns the contact count and the largest overlap ratio of the `awake` ones among `grains`.
+    /// Each pair with an awake partner is evaluated once; an awake grain sums the pairs it heads
+    /// (+F) and those it is the partner of (−F). Pairs of two sleepers are not evaluated, and a
+    /// sleeper's acceleration is left as it was.
     pub(super) fn evaluate(
         &mut self,
         grains: &[usize],
+        awake: &[bool],
         parts: &Particles<D>,
         pairs: &Pairs<D>,
         h: f64,
-        contacts: &mut usize,
-        max_overlap: &mut f64,
-    ) {
+    ) -> (usize, f64) {
         let mut slots = std::mem::take(&mut self.pair_slots);
         let mut overlap = std::mem::take(&mut self.pair_overlap);
         let mut load = std::mem::take(&mut self.pair_load);
@@ -89,6 +90,12 @@ impl<const D: usize> Dem<D> {
             .zip(load.par_iter_mut())
             .with_min_len(1024)
             .for_each(|((slot, overlap), load)| {
+                let (i, j) = (slot.i as usize, slot.j as usize);
+                if !awake[i] && !awake.get(j).copied().unwrap_or(false) {
+                    // Two sleeping partners (or a sleeping grain and a wall): nothing to move,
+                    // the spring kept as it is.
+                    return;
+                }
                 *overlap = match this.pair_force(slot, parts, pairs, h) {
                     Some((depth, exerted)) => {
                         *load = exerted;
@@ -99,10 +106,13 @@ impl<const D: usize> Dem<D> {
             });
         self.pair_slots = slots;
         let this = &*self;
-        let loads: Vec<GrainLoad> = grains
+        let loads: Vec<Option<GrainLoad>> = grains
             .par_iter()
             .with_min_len(512)
             .map(|&a| {
+                if !awake[a] {
+                    return None;
+                }
                 let (mut f, mut m, mut count, mut worst) = (V3::zeros(), V3::zeros(), 0, 0.0f64);
                 for p in this.pair_start[a]..this.pair_start[a + 1] {
                     if overlap[p] > 0.0 {
@@ -121,13 +131,16 @@ impl<const D: usize> Dem<D> {
                         worst = worst.max(overlap[p] / (2.0 * parts.dem.radius[a]));
                     }
                 }
-                (f, m, count, worst)
+                Some((f, m, count, worst))
             })
             .collect();
         self.pair_overlap = overlap;
         self.pair_load = load;
-        *contacts = 0;
-        for (k, (&a, (f, m, count, overlap))) in grains.iter().zip(loads).enumerate() {
+        let (mut contacts, mut max_overlap) = (0, 0.0f64);
+        for (k, (&a, load)) in grains.iter().zip(loads).enumerate() {
+            let Some((f, m, count, overlap)) = load else {
+                continue;
+            };
             let mass = parts.mass[a];
             let mut force = from3::<D>(&f) + self.external_force[a];
             if let Some(Some(l)) = self.external_loads.get(k) {
@@ -141,9 +154,10 @@ impl<const D: usize> Dem<D> {
                 alpha.y = 0.0;
             }
             self.alpha[a] = alpha;
-            *contacts += count;
-            *max_overlap = max_overlap.max(overlap);
+            contacts += count;
+            max_overlap = max_overlap.max(overlap);
         }
+        (contacts, max_overlap)
     }
 
     /// Rebuilds the contact candidates — per grain a, the grains b > a with a law and the walls

@@ -10,13 +10,17 @@ pub struct DemReport {
     /// DEM sub-steps and their length [s].
     pub dem_substeps: usize,
     pub dem_dt: f64,
-    /// Grains moved and contacts summed over the sub-steps' force evaluations.
+    /// Grains (asleep ones included), and the awake grains' contacts summed over the sub-steps'
+    /// force evaluations.
     pub dem_grains: usize,
     pub dem_contacts: usize,
     /// Largest overlap over the grain diameter.
     pub dem_max_overlap_ratio: f64,
     /// Kinetic energy of the grains (translation and rotation) [J].
     pub dem_kinetic_energy: f64,
+    /// Grains asleep after the step ([`super::SleepSpec`]; 0 without sleep) and woken at its start.
+    pub dem_asleep: usize,
+    pub dem_woken: usize,
     /// Grains with an external (fluid) load and the sum of their mean drag [N].
     pub dem_immersed_grains: usize,
     pub dem_fluid_drag: Vec<f64>,

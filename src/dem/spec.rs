@@ -61,6 +61,26 @@ pub struct DemSpec {
     /// Smallest gap of the gas path [m] (default 4e-10, MFiX).
     #[serde(default = "default_gas_min_gap")]
     pub gas_min_gap: f64,
+    /// Grains that nothing disturbs stop being integrated (default: none sleeps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sleep: Option<SleepSpec>,
+}
+
+/// `[dem.sleep]`: when a grain that nothing disturbs sleeps (welding_scenes.md G15). A grain is
+/// calm in a scene step when its speed and rim speed |ω| R are below `speed`, no fluid particle is
+/// in its neighbour list, no external force acts on it and it lies farther than `distance` from
+/// every moving driven particle; after `steps` calm steps in a row it sleeps: at rest, not
+/// integrated, a fixed partner of the grains that touch it. It wakes when one of these no longer
+/// holds or a touching grain moves faster than `speed`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SleepSpec {
+    /// Speed below which a grain is calm [m/s].
+    pub speed: f64,
+    /// Calm scene steps in a row before a grain sleeps.
+    pub steps: u32,
+    /// No grain sleeps within this distance of a moving driven particle (the wire, the arc) [m].
+    pub distance: f64,
 }
 
 /// DEM properties of one scene material (its density is the scene material's).
@@ -143,6 +163,23 @@ impl DemSpec {
         }
         if let Some(dt) = self.dt {
             positive("dem.dt", dt)?;
+        }
+        if let Some(sleep) = &self.sleep {
+            positive("dem.sleep.speed", sleep.speed)?;
+            if sleep.steps == 0 {
+                return Err(SceneError::invalid(
+                    "dem.sleep.steps",
+                    sleep.steps,
+                    "must be ≥ 1 calm scene step",
+                ));
+            }
+            if !(sleep.distance >= 0.0 && sleep.distance.is_finite()) {
+                return Err(SceneError::invalid(
+                    "dem.sleep.distance",
+                    sleep.distance,
+                    "must be ≥ 0 m",
+                ));
+            }
         }
         if !(0.0..1.0).contains(&self.initial_jitter) {
             return Err(SceneError::invalid(
@@ -383,5 +420,11 @@ pub fn check_lines(spec: &DemSpec, setup: &Setup) -> Vec<String> {
                 m.material, m.mass, m.stiffness, m.damping_ratio, m.contact_time, m.stable, m.step
             ),
         })
+        .chain(spec.sleep.map(|s| {
+            format!(
+                "dem sleep: grains calm below {:e} m/s for {} steps sleep, none within {:e} m of a moving driven body",
+                s.speed, s.steps, s.distance
+            )
+        }))
         .collect()
 }

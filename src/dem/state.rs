@@ -99,6 +99,7 @@ impl<const D: usize> Dem<D> {
             parts.dem.radius.push(state.radius);
             parts.dem.inertia.push(state.inertia);
             parts.dem.omega.push(V3::zeros());
+            parts.dem.calm.push(0);
             let law = state.grain.map(|(_, mass, law)| {
                 parts.mass[a] = mass;
                 law

@@ -13,7 +13,7 @@ use crate::particles::Particles;
 use crate::state::{StateError, StateReader, StateWriter};
 
 /// Version of the checkpoint layout: a checkpoint of another layout is refused.
-const FORMAT: u64 = 2;
+const FORMAT: u64 = 3;
 
 impl<const D: usize> Simulation<D> {
     /// The state after the current step; `next_output` is the time of the next frame.

@@ -1,0 +1,155 @@
+//! Sleeping grains ([`SleepSpec`], welding_scenes.md G15): a bed that nothing disturbs is not
+//! integrated. Most of a flux bed lies at rest far from the wire for the whole run, yet each
+//! of its grains costs its contacts' forces at every DEM sub-step.
+//!
+//! A sleeping grain keeps its position, has no velocity and is a fixed partner of the grains
+//! that touch it: their contacts with it are evaluated as with a wall, its own contacts with
+//! other sleeping grains and walls are not (their springs are kept as they are). A grain that
+//! wakes starts from rest with its contacts' forces evaluated afresh.
+
+use super::{Dem, SleepSpec};
+use crate::operators::Pairs;
+use crate::particles::{Kind, Particles, Vector};
+use rayon::prelude::*;
+
+impl<const D: usize> Dem<D> {
+    /// Grain `a` sleeps.
+    #[inline]
+    pub(super) fn asleep(&self, parts: &Particles<D>, a: usize) -> bool {
+        self.sleep.is_some_and(|s| parts.dem.calm[a] >= s.steps)
+    }
+
+    /// Per driven body that moves (its own velocity or a surface velocity), the box around its
+    /// particles grown by `distance` on every side (periodic images are not considered).
+    fn disturbed_boxes(&self, parts: &Particles<D>, distance: f64) -> Vec<(Vector<D>, Vector<D>)> {
+        let mut boxes: Vec<Option<(Vector<D>, Vector<D>)>> =
+            vec![None; self.surface_velocity.len()];
+        for a in 0..parts.len() {
+            let body = parts.body[a] as usize;
+            let surface = self
+                .surface_velocity
+                .get(body)
+                .is_some_and(|v| *v != Vector::<D>::zeros());
+            if parts.kind[a] != Kind::Driven || (parts.v[a] == Vector::<D>::zeros() && !surface) {
+                continue;
+            }
+            let x = parts.x[a];
+            let b = boxes[body].get_or_insert((x, x));
+            b.0 = b.0.inf(&x);
+            b.1 = b.1.sup(&x);
+        }
+        boxes
+            .into_iter()
+            .flatten()
+            .map(|(lo, hi)| (lo.add_scalar(-distance), hi.add_scalar(distance)))
+            .collect()
+    }
+
+    /// Grain `a` is disturbed by something other than the grains that touch it: a fluid
+    /// particle in its neighbour list, an external force, or a moving driven body within the
+    /// sleep distance (`boxes`).
+    fn disturbed(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        boxes: &[(Vector<D>, Vector<D>)],
+        a: usize,
+    ) -> bool {
+        let x = parts.x[a];
+        self.external_force[a] != Vector::<D>::zeros()
+            || boxes
+                .iter()
+                .any(|(lo, hi)| (0..D).all(|k| x[k] >= lo[k] && x[k] <= hi[k]))
+            || pairs
+                .nl
+                .of(a)
+                .iter()
+                .any(|&b| parts.kind[b as usize] == Kind::Fluid)
+    }
+
+    /// Wakes the sleeping grains among `grains` that are disturbed, or that a grain moving faster
+    /// than the sleep speed comes within 1.2 (R_a + R_b) of (the contact candidates' shell);
+    /// returns how many woke.
+    pub(super) fn wake(
+        &self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        grains: &[usize],
+    ) -> usize {
+        let Some(sleep) = self.sleep else {
+            return 0;
+        };
+        let boxes = self.disturbed_boxes(parts, sleep.distance);
+        let this = self;
+        let parts_ref = &*parts;
+        let woken: Vec<usize> = grains
+            .par_iter()
+            .with_min_len(512)
+            .copied()
+            .filter(|&a| {
+                this.asleep(parts_ref, a)
+                    && (this.disturbed(parts_ref, pairs, &boxes, a)
+                        || this.touched_by_a_moving_grain(parts_ref, pairs, &sleep, a))
+            })
+            .collect();
+        for &a in &woken {
+            parts.dem.calm[a] = 0;
+        }
+        woken.len()
+    }
+
+    fn touched_by_a_moving_grain(
+        &self,
+        parts: &Particles<D>,
+        pairs: &Pairs<D>,
+        sleep: &SleepSpec,
+        a: usize,
+    ) -> bool {
+        let ra = parts.dem.radius[a];
+        pairs.nl.of(a).iter().any(|&b| {
+            let b = b as usize;
+            self.moves(parts, b)
+                && !self.asleep(parts, b)
+                && parts.v[b].norm() > sleep.speed
+                && pairs.domain.displacement(&parts.x[a], &parts.x[b]).norm()
+                    < 1.2 * (ra + parts.dem.radius[b])
+        })
+    }
+
+    /// After a step: each awake grain among `grains` that is calm (slower than the sleep speed,
+    /// its rim too, and not disturbed) counts one more calm step, any other starts again from 0;
+    /// one calm for `sleep.steps` steps sleeps, at rest. Returns the number of sleeping grains.
+    pub(super) fn settle(
+        &self,
+        parts: &mut Particles<D>,
+        pairs: &Pairs<D>,
+        grains: &[usize],
+    ) -> usize {
+        let Some(sleep) = self.sleep else {
+            return 0;
+        };
+        let boxes = self.disturbed_boxes(parts, sleep.distance);
+        let this = self;
+        let parts_ref = &*parts;
+        let calm: Vec<(usize, bool)> = grains
+            .par_iter()
+            .with_min_len(512)
+            .copied()
+            .filter(|&a| !this.asleep(parts_ref, a))
+            .map(|a| {
+                let rim = parts_ref.dem.omega[a].norm() * parts_ref.dem.radius[a];
+                let still = parts_ref.v[a].norm() < sleep.speed && rim < sleep.speed;
+                (a, still && !this.disturbed(parts_ref, pairs, &boxes, a))
+            })
+            .collect();
+        for (a, still) in calm {
+            let c = &mut parts.dem.calm[a];
+            *c = if still { *c + 1 } else { 0 };
+            if *c >= sleep.steps {
+                parts.v[a] = Vector::<D>::zeros();
+                parts.dem.omega[a] = Vector::<3>::zeros();
+            }
+        }
+        grains.iter().filter(|&&a| self.asleep(parts, a)).count()
+    }
+}
