@@ -144,6 +144,17 @@ fn a_slab_of_slag_reads_its_thickness() {
     assert!((slag.mean - 4.5e-3).abs() < 1e-12, "mean {}", slag.mean);
     assert!((slag.max - 4.5e-3).abs() < 1e-12);
     assert!((slag.length - 20.0 * D).abs() < 1e-12);
+    // A run written before frames carried `state`: the same slag from kind, liquid fraction and
+    // the molten-once flag.
+    let mut old = f.clone();
+    old.fields.retain(|(name, _)| name != "state");
+    let col = |g: &dyn Fn(&P) -> f64| FieldData::F64(parts.iter().map(g).collect());
+    old.fields.push(("liquid_fraction".into(), col(&|_| 0.0)));
+    old.fields.push((
+        "molten_once".into(),
+        col(&|p| f64::from(u8::from(p.state == Some(PhaseState::Resolidified)))),
+    ));
+    assert_eq!(FluxParticles::of(&old, 0).unwrap().slag, flux.slag);
 }
 
 /// Slag layers n(i, j) = ⌊12 (1 − ((i − 20)/10)² − ((j − 10)/8)²)⌋ where positive: the crest at
@@ -367,6 +378,20 @@ fn the_slag_command_reads_a_run_file() {
         table.contains("| re-solidified length | 5.000 mm |"),
         "{table}"
     );
+    // The bed's mean change: ahead of the wire (columns 33..40; slag 9 on 35..40, powder 3, 3,
+    // 3, 3, 4, 4, 4 for 3 before) 48 layers over 7 columns; behind it (columns 0..=32: slag 9 on
+    // 5..15, no powder but on column 32) −6 layers over 33.
+    let ahead = format!(
+        "| mean bed height change ahead of the arc | +{:.3} mm |",
+        48.0 / 7.0 * D * 1e3
+    );
+    let behind = format!(
+        "| mean bed height change behind the arc | {:.3} mm |",
+        -6.0 / 33.0 * D * 1e3
+    );
+    for row in [ahead, behind] {
+        assert!(table.contains(&row), "missing {row:?} in\n{table}");
+    }
     let across = csv(&out.join("slag_transverse.csv"));
     assert_eq!(across.len(), 20, "the slab spans the width");
     let bed_rows = csv(&out.join("bed.csv"));

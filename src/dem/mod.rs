@@ -509,7 +509,7 @@ impl<const D: usize> Dem<D> {
         };
         Ok(DemReport {
             dem_packing_fraction: packing,
-            dem_substeps: substeps,
+            dem_substeps: substeps_run,
             dem_dt: h,
             dem_grains: grains.len(),
             dem_contacts: contacts_total,

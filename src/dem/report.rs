@@ -7,11 +7,11 @@ use serde::Serialize;
 pub struct DemReport {
     /// Solid fraction of the bed's core (the grains' bounding box shrunk by two diameters).
     pub dem_packing_fraction: f64,
-    /// DEM sub-steps and their length [s].
+    /// DEM sub-steps run (0 when every grain sleeps) and their length [s].
     pub dem_substeps: usize,
     pub dem_dt: f64,
-    /// Grains (asleep ones included), and the awake grains' contacts summed over the sub-steps'
-    /// force evaluations.
+    /// Grains (asleep ones included), and the awake grains' contacts in the step's last force
+    /// evaluation (a contact of two grains counts for both).
     pub dem_grains: usize,
     pub dem_contacts: usize,
     /// Largest overlap over the grain diameter.

@@ -3,7 +3,7 @@
 //! of its grains costs its contacts' forces at every DEM sub-step.
 //!
 //! A sleeping grain keeps its position, has no velocity and is a fixed partner of the grains
-//! that touch it: their contacts with it are evaluated as with a wall, its own contacts with
+//! that touch it (it wakes when a grain or a moving driven particle comes close): their contacts with it are evaluated as with a wall, its own contacts with
 //! other sleeping grains and walls are not (their springs are kept as they are). A grain that
 //! wakes starts from rest with its contacts' forces evaluated afresh.
 
@@ -26,11 +26,7 @@ impl<const D: usize> Dem<D> {
             vec![None; self.surface_velocity.len()];
         for a in 0..parts.len() {
             let body = parts.body[a] as usize;
-            let surface = self
-                .surface_velocity
-                .get(body)
-                .is_some_and(|v| *v != Vector::<D>::zeros());
-            if parts.kind[a] != Kind::Driven || (parts.v[a] == Vector::<D>::zeros() && !surface) {
+            if parts.kind[a] != Kind::Driven || !self.driven_moves(parts, a) {
                 continue;
             }
             let x = parts.x[a];
@@ -67,9 +63,10 @@ impl<const D: usize> Dem<D> {
                 .any(|&b| parts.kind[b as usize] == Kind::Fluid)
     }
 
-    /// Wakes the sleeping grains among `grains` that are disturbed, or that a grain moving faster
-    /// than the sleep speed comes within 1.2 (R_a + R_b) of (the contact candidates' shell);
-    /// returns how many woke.
+    /// Wakes the sleeping grains among `grains` that are disturbed, or that a moving partner
+    /// comes close to ([`Dem::touched_by_a_moving_partner`]); returns how many woke. A particle
+    /// that is no grain of the DEM now (a grain that melted) counts no calm steps: frozen again, it
+    /// starts awake.
     pub(super) fn wake(
         &self,
         parts: &mut Particles<D>,
@@ -79,6 +76,11 @@ impl<const D: usize> Dem<D> {
         let Some(sleep) = self.sleep else {
             return 0;
         };
+        for a in 0..parts.len() {
+            if !self.moves(parts, a) {
+                parts.dem.calm[a] = 0;
+            }
+        }
         let boxes = self.disturbed_boxes(parts, sleep.distance);
         let this = self;
         let parts_ref = &*parts;
@@ -89,7 +91,7 @@ impl<const D: usize> Dem<D> {
             .filter(|&a| {
                 this.asleep(parts_ref, a)
                     && (this.disturbed(parts_ref, pairs, &boxes, a)
-                        || this.touched_by_a_moving_grain(parts_ref, pairs, &sleep, a))
+                        || this.touched_by_a_moving_partner(parts_ref, pairs, &sleep, a))
             })
             .collect();
         for &a in &woken {
@@ -98,7 +100,10 @@ impl<const D: usize> Dem<D> {
         woken.len()
     }
 
-    fn touched_by_a_moving_grain(
+    /// A grain faster than the sleep speed, or a moving driven particle that grains touch, is
+    /// within 1.2 (R_a + R_b) of grain `a` (the contact candidates' shell: a partner is caught
+    /// there before it touches, so a sleeper is not struck while it is a fixed partner).
+    fn touched_by_a_moving_partner(
         &self,
         parts: &Particles<D>,
         pairs: &Pairs<D>,
@@ -108,12 +113,24 @@ impl<const D: usize> Dem<D> {
         let ra = parts.dem.radius[a];
         pairs.nl.of(a).iter().any(|&b| {
             let b = b as usize;
-            self.moves(parts, b)
-                && !self.asleep(parts, b)
-                && parts.v[b].norm() > sleep.speed
+            let moving = if parts.kind[b] == Kind::Driven {
+                parts.dem.radius[b] > 0.0 && self.driven_moves(parts, b)
+            } else {
+                self.moves(parts, b) && !self.asleep(parts, b) && parts.v[b].norm() > sleep.speed
+            };
+            moving
                 && pairs.domain.displacement(&parts.x[a], &parts.x[b]).norm()
                     < 1.2 * (ra + parts.dem.radius[b])
         })
+    }
+
+    /// Driven particle `a` moves: its own velocity or its body's surface velocity.
+    fn driven_moves(&self, parts: &Particles<D>, a: usize) -> bool {
+        parts.v[a] != Vector::<D>::zeros()
+            || self
+                .surface_velocity
+                .get(parts.body[a] as usize)
+                .is_some_and(|v| *v != Vector::<D>::zeros())
     }
 
     /// After a step: each awake grain among `grains` that is calm (slower than the sleep speed,

@@ -165,9 +165,9 @@ pub struct Group {
     pub points: Vec<(f64, f64)>,
 }
 
-/// Writes a scatter plot of `groups` to `path` (PNG, 1200 px wide, the height following the
-/// data's aspect ratio so that lengths on both axes are drawn alike), each point a disc whose
-/// diameter is `size` in data units (at least one pixel).
+/// Writes a scatter plot of `groups` to `path` (PNG, the data's longer side 1100–1500 px, both
+/// axes at one scale so that lengths are drawn alike), each point a disc whose diameter is `size`
+/// in data units (at least one pixel).
 pub fn scatter_plot(
     path: &Path,
     title: &str,
@@ -196,11 +196,11 @@ pub fn scatter_plot(
     }
     let pad = size.max(1e-12);
     let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    let width = 1200u32;
+    // One scale for both axes, the larger side at most 1100 (x) or 1500 (y) pixels.
     let (margin_x, margin_y) = (100.0, 110.0);
-    let plot_w = width as f64 - margin_x;
-    let scale = plot_w / (x1 - x0);
-    let height = ((y1 - y0) * scale + margin_y).clamp(300.0, 1600.0) as u32;
+    let scale = (1100.0 / (x1 - x0)).min(1500.0 / (y1 - y0));
+    let width = ((x1 - x0) * scale + margin_x).max(300.0) as u32;
+    let height = ((y1 - y0) * scale + margin_y).max(300.0) as u32;
     let radius = ((size * scale / 2.0).round() as i32).max(1);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;

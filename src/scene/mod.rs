@@ -122,8 +122,8 @@ pub struct TimeSpec {
     #[serde(default)]
     pub max_steps: Option<u64>,
     /// Hold every motion — fluid, grains, driven bodies — until this many particles have been
-    /// fully molten (f_l = 1) at some step; only heat flows before (Komen et al. 2017: 150,
-    /// 2018: 120). Needs `[thermal]`.
+    /// fully molten (f_l = 1) at some step — a particle that starts fully liquid counts from the
+    /// start —; only heat flows before (Komen et al. 2017: 150, 2018: 120). Needs `[thermal]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_after_melted: Option<usize>,
     /// Wall time between checkpoints in the run file [s] (default

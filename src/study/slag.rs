@@ -5,8 +5,8 @@
 //!
 //! - **Slag**: particles of the flux body that have been fully molten and are solid again
 //!   ([`PhaseState::Resolidified`]; not fluid, f_l = 0). In each bin of width w (default the
-//!   grain diameter d) along x inside the band, and behind the carrier (the wire) when there is
-//!   one, the thickness is z_top − z_bottom + d of the slag there: the extent of the centres plus a
+//!   grain diameter d) along x inside the band, and behind the carrier (the wire, travelling
+//!   along +x or −x) when there is one, the thickness is z_top − z_bottom + d of the slag there: the extent of the centres plus a
 //!   particle's own height. The re-solidified length runs from the first to the last bin with
 //!   slag; the mean is over all its bins, a bin without slag inside it counting as 0. The
 //!   transverse profile is the same thickness in bins along y over |x − x_s| ≤ w/2.
@@ -291,6 +291,29 @@ pub fn study(run: &Path, opts: &SlagOptions, out: &Path) -> Result<String, Study
         (None, Some(bead)) => Some(body_index(&bead.carrier)?),
         (None, None) => None,
     };
+    // The travel's sign along x: the carrier's velocity (the profiles run along x, so a carrier
+    // that travels along y is refused).
+    let travel = match carrier {
+        Some(c) => {
+            let v = scene.bodies[c]
+                .motion
+                .as_ref()
+                .map(|m| m.velocity.clone())
+                .unwrap_or_default();
+            let (vx, vy) = (
+                v.first().copied().unwrap_or(0.0),
+                v.get(1).copied().unwrap_or(0.0),
+            );
+            if vx == 0.0 || vy.abs() > vx.abs() {
+                return Err(StudyError::Study(format!(
+                    "carrier `{}` does not travel along x (velocity {v:?}): the slag probes run along x",
+                    scene.bodies[c].name
+                )));
+            }
+            vx.signum()
+        }
+        None => 1.0,
+    };
     let arc_x = match carrier {
         Some(c) => {
             let bodies = frame
@@ -305,7 +328,7 @@ pub fn study(run: &Path, opts: &SlagOptions, out: &Path) -> Result<String, Study
         None => None,
     };
     let in_band = |p: &[f64; 3]| (p[1] - yc).abs() <= half;
-    let behind = |p: &[f64; 3]| arc_x.is_none_or(|xa| p[0] < xa);
+    let behind = |p: &[f64; 3]| arc_x.is_none_or(|xa| (p[0] - xa) * travel < 0.0);
     let slag = |i: usize| now.slag[i] && behind(&now.x[i]);
     let profile = slag_along(
         &thickness_profile(&now.x, |i| slag(i) && in_band(&now.x[i]), 0, x_bins, d),
@@ -447,7 +470,7 @@ pub fn study(run: &Path, opts: &SlagOptions, out: &Path) -> Result<String, Study
     let change = |ahead: bool| {
         let v: Vec<f64> = bed
             .iter()
-            .filter(|p| arc_x.is_some_and(|xa| (p.0 > xa) == ahead))
+            .filter(|p| arc_x.is_some_and(|xa| ((p.0 - xa) * travel > 0.0) == ahead))
             .filter_map(|p| {
                 bed0.iter()
                     .find(|q| x_bins.index(q.0) == x_bins.index(p.0))
