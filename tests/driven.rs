@@ -320,7 +320,10 @@ fn wire_through_bed(text: &str) -> (f64, usize, f64) {
     let mut worst = 0.0f64;
     let mut most_asleep = 0.0f64;
     while sim.t < 0.4 * (1.0 - 1e-12) {
-        sim.step_once().unwrap();
+        let record = sim.step_once().unwrap();
+        // The step record carries the wire's position: its axis travels at 5 mm/s.
+        let x = record.driven["driven_wire_x"];
+        assert!((x - (0.00105 + 0.005 * sim.t)).abs() < 1e-12, "wire at {x}");
         let p = &sim.particles;
         let asleep = grains
             .iter()

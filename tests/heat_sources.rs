@@ -338,6 +338,7 @@ isotherm = {{ temperature = 2500.0, emitted = 1.5 }}
                 "{received} W of {emitted}"
             );
             assert_eq!(r.sources["heat_arc_radiation_power"], emitted);
+            assert_eq!(r.sources["heat_arc_radiation_emitters"], 20.0, "N_a");
             if fixed {
                 let b = r.thermal.as_ref().unwrap().thermal_energy_balance;
                 assert!(b.abs() < 1e-10, "balance {b}");

@@ -158,7 +158,8 @@ pub struct IsothermSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeatSourceSpec {
-    /// Name (diagnostics `heat_<name>_power`, `heat_<name>_count`).
+    /// Name (diagnostics `heat_<name>_power`, `heat_<name>_count`, for an isotherm also
+    /// `heat_<name>_emitters`).
     pub name: String,
     /// Which particles: `inside`, `shell`, `exposed`, `isotherm`.
     pub select: Selection,
@@ -290,6 +291,8 @@ pub struct SourceReport {
     pub count: usize,
     /// Heat rate into the selected particles [W (per metre in 2-D)].
     pub power: f64,
+    /// For an isotherm: its emitters N_a, the particles at or above its temperature.
+    pub emitters: Option<usize>,
 }
 
 /// A heat source during a run.
@@ -371,6 +374,7 @@ impl HeatSource {
         let mut report = SourceReport {
             count: selected.len(),
             power: 0.0,
+            emitters: None,
         };
         for &a in &selected {
             let t = parts.thermal.temperature[a];
@@ -434,7 +438,10 @@ impl HeatSource {
             })
             .collect();
         if receivers.is_empty() || emitters.is_empty() {
-            return SourceReport::default();
+            return SourceReport {
+                emitters: Some(emitters.len()),
+                ..SourceReport::default()
+            };
         }
         let total = iso.emitted * emitters.len() as f64;
         let share = total / receivers.len() as f64;
@@ -459,6 +466,7 @@ impl HeatSource {
         SourceReport {
             count: receivers.len(),
             power: total,
+            emitters: Some(emitters.len()),
         }
     }
 }

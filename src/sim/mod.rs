@@ -446,6 +446,7 @@ impl<const D: usize> Simulation<D> {
             self.append(&droplet, temperature);
         }
         self.count_regions(&mut record);
+        self.record_driven(&mut record);
         if self.appended > 0 {
             record.appended_particles = Some(self.appended);
             record.appended_enthalpy = Some(self.appended_enthalpy);

@@ -74,6 +74,33 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Writes the mean position of each travelling driven body into `record`.
+    pub(super) fn record_driven(&self, record: &mut StepRecord) {
+        use crate::particles::Kind;
+        let p = &self.particles;
+        for (b, body) in self.scene.bodies.iter().enumerate() {
+            let travels = body
+                .motion
+                .as_ref()
+                .is_some_and(|m| m.velocity.iter().any(|&v| v != 0.0));
+            if !travels {
+                continue;
+            }
+            let mine: Vec<usize> = (0..p.len())
+                .filter(|&i| p.body[i] as usize == b && p.kind[i] == Kind::Driven)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            for (k, axis) in ["x", "y", "z"].iter().enumerate().take(D) {
+                let mean = mine.iter().map(|&i| p.x[i][k]).sum::<f64>() / mine.len() as f64;
+                record
+                    .driven
+                    .insert(format!("driven_{}_{axis}", body.name), mean);
+            }
+        }
+    }
+
     /// Writes the region counts of the current state into `record`.
     pub(super) fn count_regions(&self, record: &mut StepRecord) {
         for region in &self.regions {

@@ -42,6 +42,10 @@ pub struct StepRecord {
     /// starting temperatures [W] (`heat_<name>_count`, `heat_<name>_power`).
     #[serde(flatten)]
     pub sources: std::collections::BTreeMap<String, f64>,
+    /// Per driven body that travels (a non-zero `motion.velocity`: the wire, the arc), the mean
+    /// position of its particles at the end of the step [m] (`driven_<name>_x`, `_y`, `_z`).
+    #[serde(flatten)]
+    pub driven: std::collections::BTreeMap<String, f64>,
     /// Particles appended so far ([`crate::sim::Simulation::append`]; only once there are some).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub appended_particles: Option<usize>,

@@ -113,7 +113,8 @@ pub(super) struct SourceInput<'a, const D: usize> {
 }
 
 /// Adds every source's heat loads for the current state to `loads` and its count and power to
-/// the step's record (`heat_<name>_count`, `heat_<name>_power` [W]).
+/// the step's record (`heat_<name>_count`, `heat_<name>_power` [W], for an isotherm
+/// `heat_<name>_emitters`).
 pub(super) fn apply_heat_sources<const D: usize>(
     sources: &[HeatSource],
     input: &SourceInput<D>,
@@ -141,5 +142,10 @@ pub(super) fn apply_heat_sources<const D: usize>(
         record
             .sources
             .insert(format!("heat_{name}_power"), report.power);
+        if let Some(n) = report.emitters {
+            record
+                .sources
+                .insert(format!("heat_{name}_emitters"), n as f64);
+        }
     }
 }
