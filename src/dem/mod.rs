@@ -327,7 +327,8 @@ impl<const D: usize> Dem<D> {
             }
         }
         let grains: Vec<usize> = (0..parts.len()).filter(|&a| self.moves(parts, a)).collect();
-        let woken = self.wake(parts, pairs, &grains);
+        let boxes = self.disturbed_boxes(parts);
+        let woken = self.wake(parts, pairs, &grains, &boxes);
         // Driven partners move during the sub-steps as they do over the step (x + v τ), so that a
         // grain meets a rising or travelling partner gradually, not by a jump of v Δt at the end
         // of the step; they are put back at the end, and the loop moves them for every module.
@@ -478,7 +479,7 @@ impl<const D: usize> Dem<D> {
                 });
             }
         }
-        let asleep = self.settle(parts, pairs, &grains);
+        let asleep = self.settle(parts, pairs, &grains, &boxes);
         let mut drag_total = Vector::<D>::zeros();
         self.mean_drag = drag_impulse.iter().map(|j| j / dt).collect();
         for (load, mean) in self.external_loads.iter().zip(&self.mean_drag) {

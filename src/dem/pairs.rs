@@ -91,7 +91,7 @@ impl<const D: usize> Dem<D> {
             .with_min_len(1024)
             .for_each(|((slot, overlap), load)| {
                 let (i, j) = (slot.i as usize, slot.j as usize);
-                if !awake[i] && !awake.get(j).copied().unwrap_or(false) {
+                if !awake[i] && !awake[j] {
                     // Two sleeping partners (or a sleeping grain and a wall): nothing to move,
                     // the spring kept as it is.
                     return;

@@ -20,8 +20,14 @@ impl<const D: usize> Dem<D> {
     }
 
     /// Per driven body that moves (its own velocity or a surface velocity), the box around its
-    /// particles grown by `distance` on every side (periodic images are not considered).
-    fn disturbed_boxes(&self, parts: &Particles<D>, distance: f64) -> Vec<(Vector<D>, Vector<D>)> {
+    /// particles grown by the sleep distance on every side (periodic images are not considered);
+    /// none without sleep. Found once per step: the DEM puts the driven particles back where they
+    /// started, so the boxes hold both when grains wake and when they settle.
+    pub(super) fn disturbed_boxes(&self, parts: &Particles<D>) -> Vec<(Vector<D>, Vector<D>)> {
+        let Some(sleep) = self.sleep else {
+            return Vec::new();
+        };
+        let distance = sleep.distance;
         let mut boxes: Vec<Option<(Vector<D>, Vector<D>)>> =
             vec![None; self.surface_velocity.len()];
         for a in 0..parts.len() {
@@ -72,6 +78,7 @@ impl<const D: usize> Dem<D> {
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         grains: &[usize],
+        boxes: &[(Vector<D>, Vector<D>)],
     ) -> usize {
         let Some(sleep) = self.sleep else {
             return 0;
@@ -81,17 +88,15 @@ impl<const D: usize> Dem<D> {
                 parts.dem.calm[a] = 0;
             }
         }
-        let boxes = self.disturbed_boxes(parts, sleep.distance);
-        let this = self;
         let parts_ref = &*parts;
         let woken: Vec<usize> = grains
             .par_iter()
             .with_min_len(512)
             .copied()
             .filter(|&a| {
-                this.asleep(parts_ref, a)
-                    && (this.disturbed(parts_ref, pairs, &boxes, a)
-                        || this.touched_by_a_moving_partner(parts_ref, pairs, &sleep, a))
+                self.asleep(parts_ref, a)
+                    && (self.disturbed(parts_ref, pairs, boxes, a)
+                        || self.touched_by_a_moving_partner(parts_ref, pairs, &sleep, a))
             })
             .collect();
         for &a in &woken {
@@ -141,22 +146,21 @@ impl<const D: usize> Dem<D> {
         parts: &mut Particles<D>,
         pairs: &Pairs<D>,
         grains: &[usize],
+        boxes: &[(Vector<D>, Vector<D>)],
     ) -> usize {
         let Some(sleep) = self.sleep else {
             return 0;
         };
-        let boxes = self.disturbed_boxes(parts, sleep.distance);
-        let this = self;
         let parts_ref = &*parts;
         let calm: Vec<(usize, bool)> = grains
             .par_iter()
             .with_min_len(512)
             .copied()
-            .filter(|&a| !this.asleep(parts_ref, a))
+            .filter(|&a| !self.asleep(parts_ref, a))
             .map(|a| {
                 let rim = parts_ref.dem.omega[a].norm() * parts_ref.dem.radius[a];
                 let still = parts_ref.v[a].norm() < sleep.speed && rim < sleep.speed;
-                (a, still && !this.disturbed(parts_ref, pairs, &boxes, a))
+                (a, still && !self.disturbed(parts_ref, pairs, boxes, a))
             })
             .collect();
         for (a, still) in calm {

@@ -79,12 +79,8 @@ impl FluxParticles {
             let s = match state {
                 Some(s) => PhaseState::from_code(s.get(i)),
                 None => fl.map(|fl| {
-                    let fluid = if k == Kind::Fluid as u8 {
-                        Kind::Fluid
-                    } else {
-                        Kind::Solid
-                    };
-                    PhaseState::of(fluid, fl.get(i), molten.is_some_and(|m| m.get(i) > 0.5))
+                    let kind = Kind::ALL.get(k as usize).copied().unwrap_or(Kind::Solid);
+                    PhaseState::of(kind, fl.get(i), molten.is_some_and(|m| m.get(i) > 0.5))
                 }),
             };
             out.slag[i] = s == Some(PhaseState::Resolidified);
