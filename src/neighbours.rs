@@ -1,7 +1,8 @@
 //! Cell-linked-list neighbour search, parallel with rayon.
 //!
 //! Built once per step and shared by every physics module. The list holds, for each particle, all
-//! other particles closer than the search radius (strictly), in a CSR layout. Periodic axes are
+//! other particles closer than the search radius (strictly), in a CSR layout; a [`VerletList`]
+//! derives it from candidates with a skin. Periodic axes are
 //! handled by minimum-image distances: [`Domain::displacement`] gives the vector every module must use.
 
 use crate::particles::Vector;
@@ -107,12 +108,84 @@ impl NeighbourList {
 
     /// Builds the list for positions `x`: every pair with |x_a − x_b| < `radius` (minimum image on
     /// periodic axes). Periodic axes must be at least three radii long (the scene validation checks).
+    /// Each particle's neighbours are in the order of the cells they are in, a function of the
+    /// positions and the radius alone.
     pub fn build<const D: usize>(x: &[Vector<D>], radius: f64, domain: &Domain<D>) -> Self {
+        Self::build_rows(x, radius, domain, false)
+    }
+
+    /// The same list with each particle's neighbours in increasing index order, whatever the
+    /// cells (the order of [`NeighbourList::brute_force`], entry by entry); the sort adds about
+    /// half the cost of a build.
+    pub fn build_in_index_order<const D: usize>(
+        x: &[Vector<D>],
+        radius: f64,
+        domain: &Domain<D>,
+    ) -> Self {
+        Self::build_rows(x, radius, domain, true)
+    }
+
+    fn build_rows<const D: usize>(
+        x: &[Vector<D>],
+        radius: f64,
+        domain: &Domain<D>,
+        index_order: bool,
+    ) -> Self {
         let grid = CellGrid::new(x, radius, domain);
-        let n = x.len();
         let r2 = radius * radius;
-        const CHUNK: usize = 1024;
         let stencil = grid.stencil();
+        Self::from_rows(x.len(), radius, |a, row| {
+            let mut cells = [0usize; 27];
+            let count = grid.neighbour_cells(grid.coords[a], &stencil, &mut cells);
+            let xa = x[a];
+            for &cell in &cells[..count] {
+                let range = grid.starts[cell]..grid.starts[cell + 1];
+                let ids = &grid.sorted[range.clone()];
+                let xs = &grid.sorted_x[range];
+                for (&b, xb) in ids.iter().zip(xs) {
+                    if domain.displacement(&xa, xb).norm_squared() < r2 && b as usize != a {
+                        row.push(b);
+                    }
+                }
+            }
+            if index_order {
+                // Stable: it merges the cells' runs, each already in index order.
+                row.sort();
+            }
+        })
+    }
+
+    /// The entries of this list closer than `radius` at positions `x`, in this list's order: the
+    /// exact list of `x` when this one holds every pair that can be that close (a Verlet list,
+    /// [`VerletList`]).
+    pub fn within<const D: usize>(&self, x: &[Vector<D>], radius: f64, domain: &Domain<D>) -> Self {
+        let r2 = radius * radius;
+        Self::from_rows(self.particles(), radius, |a, row| {
+            let xa = x[a];
+            row.extend(
+                self.of(a)
+                    .iter()
+                    .filter(|&&b| domain.displacement(&xa, &x[b as usize]).norm_squared() < r2),
+            );
+        })
+    }
+
+    /// The same list by testing every pair: O(N²), for tests and benchmark baselines.
+    pub fn brute_force<const D: usize>(x: &[Vector<D>], radius: f64, domain: &Domain<D>) -> Self {
+        let r2 = radius * radius;
+        Self::from_rows(x.len(), radius, |a, row| {
+            row.extend(
+                (0..x.len())
+                    .filter(|&b| b != a && domain.displacement(&x[a], &x[b]).norm_squared() < r2)
+                    .map(|b| b as u32),
+            );
+        })
+    }
+
+    /// The list of `n` particles whose neighbours `row(a, out)` appends to `out`, rows built in
+    /// parallel chunks and gathered into one CSR.
+    fn from_rows(n: usize, radius: f64, row: impl Fn(usize, &mut Vec<u32>) + Sync) -> Self {
+        const CHUNK: usize = 1024;
         let parts: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
@@ -120,22 +193,12 @@ impl NeighbourList {
                 let hi = (lo + CHUNK).min(n);
                 let mut counts = Vec::with_capacity(hi - lo);
                 let mut idx = Vec::with_capacity((hi - lo) * 24);
-                let mut cells = Vec::with_capacity(stencil.len());
+                let mut scratch = Vec::new();
                 for a in lo..hi {
-                    let before = idx.len();
-                    grid.neighbour_cells(grid.coords[a], &stencil, &mut cells);
-                    let xa = x[a];
-                    for &cell in &cells {
-                        let range = grid.starts[cell]..grid.starts[cell + 1];
-                        let ids = &grid.sorted[range.clone()];
-                        let xs = &grid.sorted_x[range];
-                        for (&b, xb) in ids.iter().zip(xs) {
-                            if domain.displacement(&xa, xb).norm_squared() < r2 && b as usize != a {
-                                idx.push(b);
-                            }
-                        }
-                    }
-                    counts.push(idx.len() - before);
+                    scratch.clear();
+                    row(a, &mut scratch);
+                    idx.extend_from_slice(&scratch);
+                    counts.push(scratch.len());
                 }
                 (counts, idx)
             })
@@ -166,30 +229,70 @@ impl NeighbourList {
             radius,
         }
     }
+}
 
-    /// The same list by testing every pair: O(N²), for tests and benchmark baselines.
-    pub fn brute_force<const D: usize>(x: &[Vector<D>], radius: f64, domain: &Domain<D>) -> Self {
-        let r2 = radius * radius;
-        let per: Vec<Vec<u32>> = (0..x.len())
-            .into_par_iter()
-            .map(|a| {
-                (0..x.len())
-                    .filter(|&b| b != a && domain.displacement(&x[a], &x[b]).norm_squared() < r2)
-                    .map(|b| b as u32)
-                    .collect()
-            })
-            .collect();
-        let mut offsets = vec![0];
-        let mut indices = Vec::new();
-        for list in per {
-            indices.extend_from_slice(&list);
-            offsets.push(indices.len());
+/// A Verlet list (Verlet 1967, the neighbour list with a skin): the pairs closer than the radius
+/// plus a skin at the positions of its last build, from which each step's exact list is filtered
+/// ([`NeighbourList::within`]) while no particle has moved more than half the skin since: a pair
+/// now closer than r was then closer than r + 2 · skin/2. The candidates are kept in index order,
+/// so the filtered list is the same entry by entry whenever they were built and whatever the
+/// skin; a zero skin builds the list anew at every step in cell order, which sums each particle's
+/// pairs in another order (results differ at round-off).
+#[derive(Debug, Clone, Default)]
+pub struct VerletList<const D: usize> {
+    candidates: NeighbourList,
+    built_from: Vec<Vector<D>>,
+    radius: f64,
+    skin: f64,
+    rebuilds: u64,
+}
+
+impl<const D: usize> VerletList<D> {
+    /// The exact list of positions `x` within `radius`, from candidates within
+    /// `radius · (1 + skin_fraction)` rebuilt when a particle has moved beyond half the skin, when
+    /// the particle count, the radius or the skin changed, or at the first call. A zero skin builds
+    /// the exact list directly.
+    pub fn exact(
+        &mut self,
+        x: &[Vector<D>],
+        radius: f64,
+        skin_fraction: f64,
+        domain: &Domain<D>,
+    ) -> NeighbourList {
+        let skin = radius * skin_fraction.max(0.0);
+        if skin == 0.0 {
+            self.rebuilds += 1;
+            return NeighbourList::build(x, radius, domain);
         }
-        NeighbourList {
-            offsets,
-            indices,
-            radius,
+        let stale = self.radius != radius
+            || self.skin != skin
+            || self.built_from.len() != x.len()
+            || self.candidates.particles() != x.len()
+            || self.largest_move(x, domain) > 0.5 * skin;
+        if stale {
+            self.candidates = NeighbourList::build_in_index_order(x, radius + skin, domain);
+            self.built_from.clear();
+            self.built_from.extend_from_slice(x);
+            self.radius = radius;
+            self.skin = skin;
+            self.rebuilds += 1;
         }
+        self.candidates.within(x, radius, domain)
+    }
+
+    /// How often the candidates (or, with no skin, the exact list) have been built.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// The largest distance a particle has moved since the candidates were built (minimum image).
+    fn largest_move(&self, x: &[Vector<D>], domain: &Domain<D>) -> f64 {
+        x.par_iter()
+            .zip(self.built_from.par_iter())
+            .with_min_len(4096)
+            .map(|(now, then)| domain.displacement(now, then).norm_squared())
+            .reduce(|| 0.0, f64::max)
+            .sqrt()
     }
 }
 
@@ -291,9 +394,15 @@ impl<const D: usize> CellGrid<D> {
         out
     }
 
-    /// Distinct linear indices of the cells around `c` (wrapped on periodic axes).
-    fn neighbour_cells(&self, c: [usize; D], stencil: &[[isize; D]], out: &mut Vec<usize>) {
-        out.clear();
+    /// Distinct linear indices of the cells around `c` (wrapped on periodic axes) into `out`, in
+    /// increasing order; returns how many (at most 3^D ≤ 27).
+    fn neighbour_cells(
+        &self,
+        c: [usize; D],
+        stencil: &[[isize; D]],
+        out: &mut [usize; 27],
+    ) -> usize {
+        let mut count = 0;
         'next: for o in stencil {
             let mut l = 0usize;
             for k in (0..D).rev() {
@@ -306,9 +415,18 @@ impl<const D: usize> CellGrid<D> {
                 }
                 l = l * self.dims[k] + ck as usize;
             }
-            out.push(l);
+            out[count] = l;
+            count += 1;
         }
-        out.sort_unstable();
-        out.dedup();
+        let cells = &mut out[..count];
+        cells.sort_unstable();
+        let mut distinct = 0;
+        for i in 0..count {
+            if i == 0 || cells[i] != cells[distinct - 1] {
+                cells[distinct] = cells[i];
+                distinct += 1;
+            }
+        }
+        distinct
     }
 }

@@ -20,9 +20,9 @@ pub struct Pairs<'a, const D: usize> {
     pub kernel: &'a Kernel<D>,
     /// Box (for minimum-image displacements).
     pub domain: &'a Domain<D>,
-    /// The kernel terms of every entry of `nl` at `x`, evaluated once for the step
-    /// ([`PairGeometry::rebuild`] from exactly these `x`, `nl`, `kernel` and `domain`); with them
-    /// the visits read r_ab and r from the cache, without them every visit evaluates its own.
+    /// The kernel terms of chosen rows of `nl` at `x`, evaluated once for the step
+    /// ([`PairGeometry::rebuild`] from exactly these `x`, `nl`, `kernel` and `domain`); the visits
+    /// of a row it holds read r_ab and r from it, every other visit evaluates its own.
     pub geometry: Option<&'a PairGeometry<D>>,
 }
 
@@ -57,48 +57,77 @@ impl<const D: usize> PairTerm<D> {
     }
 }
 
-/// The [`PairTerm`]s of every entry of a neighbour list, in the list's order: one pass evaluates
-/// the kernel for a step and every operator of that step reads it, instead of each of the
-/// fluid's dozen passes evaluating r, W and ∇W again. The buffer is kept between steps.
+/// The [`PairTerm`]s of the entries of chosen particles of a neighbour list, in the list's order:
+/// one pass evaluates the kernel for a step and every operator of that step reads it, instead of
+/// each of the fluid's dozen passes evaluating r, W and ∇W again. Only the rows the fluid visits
+/// are held (the fluid particles and their neighbours): in a welding scene most particles are
+/// grains and solids that the fluid never visits, and a row not held is evaluated where it is
+/// visited, to the same values. The buffers are kept between steps.
 #[derive(Clone, Debug, Default)]
 pub struct PairGeometry<const D: usize> {
     terms: Vec<PairTerm<D>>,
+    /// Per particle, where its terms start in `terms`, or [`PairGeometry::NOT_HELD`].
+    start: Vec<usize>,
+    /// The particles held, in index order, and where each one's terms start.
+    rows: Vec<usize>,
+    row_start: Vec<usize>,
 }
 
 impl<const D: usize> PairGeometry<D> {
-    /// Evaluates the terms of every entry of `nl` at positions `x`.
+    const NOT_HELD: usize = usize::MAX;
+
+    /// Evaluates the terms of the entries of `nl` at positions `x` of every particle for which
+    /// `held` is true.
     pub fn rebuild(
         &mut self,
         x: &[Vector<D>],
         nl: &NeighbourList,
         kernel: &Kernel<D>,
         domain: &Domain<D>,
+        held: &[bool],
     ) {
         const CHUNK: usize = 4096;
+        let n = nl.particles();
+        self.start.clear();
+        self.start.resize(n, Self::NOT_HELD);
+        self.rows.clear();
+        self.row_start.clear();
+        let mut next = 0;
+        for (a, start) in self.start.iter_mut().enumerate() {
+            if held[a] {
+                *start = next;
+                self.rows.push(a);
+                self.row_start.push(next);
+                next += nl.of(a).len();
+            }
+        }
+        self.row_start.push(next);
         let zero = PairTerm::new(kernel, Vector::<D>::zeros());
-        self.terms.resize(nl.entries(), zero);
-        let indices = nl.indices();
+        self.terms.resize(next, zero);
+        let (rows, row_start) = (&self.rows, &self.row_start);
         self.terms
             .par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(c, chunk)| {
                 let first = c * CHUNK;
-                let mut a = nl.owner(first);
-                for (k, term) in chunk.iter_mut().enumerate() {
-                    let e = first + k;
-                    while nl.range(a).end <= e {
-                        a += 1;
+                let mut k = row_start.partition_point(|&o| o <= first) - 1;
+                for (i, term) in chunk.iter_mut().enumerate() {
+                    let e = first + i;
+                    while row_start[k + 1] <= e {
+                        k += 1;
                     }
-                    let b = indices[e] as usize;
+                    let a = rows[k];
+                    let b = nl.of(a)[e - row_start[k]] as usize;
                     *term = PairTerm::new(kernel, domain.displacement(&x[a], &x[b]));
                 }
             });
     }
 
-    /// The terms of particle `a`'s entries in `nl` (the list it was built from).
+    /// The terms of particle `a`'s entries in `nl` (the list it was built from), if held.
     #[inline]
-    fn of(&self, nl: &NeighbourList, a: usize) -> &[PairTerm<D>] {
-        &self.terms[nl.range(a)]
+    fn of(&self, nl: &NeighbourList, a: usize) -> Option<&[PairTerm<D>]> {
+        let start = *self.start.get(a)?;
+        (start != Self::NOT_HELD).then(|| &self.terms[start..start + nl.of(a).len()])
     }
 
     /// Number of entries held.
@@ -116,10 +145,9 @@ impl<const D: usize> Pairs<'_, D> {
     /// Calls `f(b, r_ab, r)` for every neighbour b of a.
     #[inline]
     pub fn for_each(&self, a: usize, mut f: impl FnMut(usize, Vector<D>, f64)) {
-        match self.geometry {
-            Some(g) => {
-                debug_assert_eq!(g.len(), self.nl.entries(), "pair cache of another list");
-                for (&b, t) in self.nl.of(a).iter().zip(g.of(self.nl, a)) {
+        match self.geometry.and_then(|g| g.of(self.nl, a)) {
+            Some(terms) => {
+                for (&b, t) in self.nl.of(a).iter().zip(terms) {
                     f(b as usize, t.r_ab, t.r);
                 }
             }
@@ -134,14 +162,13 @@ impl<const D: usize> Pairs<'_, D> {
     }
 
     /// Calls `f(b, term)` for every neighbour b of a with the pair's kernel terms: the step's
-    /// [`PairGeometry`] when it has one, else evaluated here (the reference the cache is tested
-    /// against).
+    /// [`PairGeometry`] when it holds a's row, else evaluated here (the reference the cache is
+    /// tested against).
     #[inline]
     pub fn for_each_term(&self, a: usize, mut f: impl FnMut(usize, &PairTerm<D>)) {
-        match self.geometry {
-            Some(g) => {
-                debug_assert_eq!(g.len(), self.nl.entries(), "pair cache of another list");
-                for (&b, t) in self.nl.of(a).iter().zip(g.of(self.nl, a)) {
+        match self.geometry.and_then(|g| g.of(self.nl, a)) {
+            Some(terms) => {
+                for (&b, t) in self.nl.of(a).iter().zip(terms) {
                     f(b as usize, t);
                 }
             }
@@ -288,10 +315,12 @@ pub fn gradient_moment<const D: usize>(
 /// L_a = Σ_b V_b (x_b − x_a) ⊗ ∇_a W_ab over the neighbours for which `include(b)` holds. The
 /// corrected gradient ∇̃_a W_ab = C_a ∇_a W_ab makes Σ_b V_b (φ_b − φ_a) ∇̃_a W_ab exact for linear φ,
 /// also where the support is cut by a free surface. Where L_a is close to singular (fewer than a
-/// handful of neighbours, or all on one side) C_a falls back to I / `fallback`.
+/// handful of neighbours, or all on one side) C_a falls back to I / `fallback`. Only the particles
+/// for which `wanted(a)` holds are corrected; the others get I / `fallback` without a visit.
 pub fn gradient_correction<const D: usize>(
     pairs: &Pairs<D>,
     volume: &[f64],
+    wanted: impl Fn(usize) -> bool + Sync,
     include: impl Fn(usize) -> bool + Sync,
     fallback: f64,
 ) -> Vec<SMatrix<f64, D, D>> {
@@ -299,6 +328,9 @@ pub fn gradient_correction<const D: usize>(
         .into_par_iter()
         .with_min_len(512)
         .map(|a| {
+            if !wanted(a) {
+                return SMatrix::<f64, D, D>::identity() / fallback;
+            }
             let l = gradient_moment(pairs, a, |b| include(b).then(|| volume[b]));
             // Accept the inverse when no entry exceeds 2.5× the lattice value 1/fallback (a half
             // support, as at a flat free surface, needs about 2×); a larger one

@@ -451,6 +451,19 @@ pub fn positive(key: &str, v: f64) -> Result<(), SceneError> {
     }
 }
 
+/// Checks that `v` lies in [lo, hi]; `hint` follows the range in the message.
+pub fn in_range(key: &str, v: f64, lo: f64, hi: f64, hint: &str) -> Result<(), SceneError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(SceneError::invalid(
+            key,
+            v,
+            format!("must be in [{lo}, {hi}]{hint}"),
+        ))
+    }
+}
+
 /// Checks that `v` has `dim` finite components.
 pub fn vector(key: &str, v: &[f64], dim: usize) -> Result<(), SceneError> {
     if v.len() != dim {

@@ -2,7 +2,7 @@
 //! neighbour entry, evaluated once per step, against their evaluation from the positions in every
 //! pass (the reference path, `Pairs::geometry = None`).
 //! - Every cached term equals the kernel evaluated directly on the minimum-image displacement, in
-//!   2-D and 3-D with a periodic axis, bit for bit.
+//!   2-D and 3-D with a periodic axis, bit for bit, in the rows the cache holds and in the others.
 //! - Whole steps of a projection, a homogenising and a weakly compressible dam break, of fluid on
 //!   resolved grains (melt_on_bed_3d) and of a melting block (fluid and heat) give the same fields
 //!   with the cache as without it, bit for bit: the cache holds the very values every pass
@@ -62,8 +62,14 @@ fn cached_terms_match<const D: usize>(side: usize) {
     let kernel = Kernel::<D>::new(KernelKind::WendlandC2, 1.3 * dx);
     let nl = NeighbourList::build(&x, kernel.support(), &domain);
     let mut geometry = PairGeometry::default();
-    geometry.rebuild(&x, &nl, &kernel, &domain);
-    assert_eq!(geometry.len(), nl.entries());
+    // Two rows of three held, as the fluid's rows among others: the rest is evaluated directly.
+    let held: Vec<bool> = (0..x.len()).map(|a| a % 3 != 1).collect();
+    geometry.rebuild(&x, &nl, &kernel, &domain, &held);
+    let held_entries: usize = (0..x.len())
+        .filter(|&a| held[a])
+        .map(|a| nl.of(a).len())
+        .sum();
+    assert_eq!(geometry.len(), held_entries);
     let pairs = Pairs {
         x: &x,
         nl: &nl,

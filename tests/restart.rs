@@ -46,9 +46,10 @@ fn restart(file: &Path, set: &[&str]) -> (bool, String) {
 }
 
 /// The frames of `restarted` are those of `full` bit for bit, and so are the diagnostics but
-/// for what reports cost: the `wall_*` times and the solvers' `*reused_*` flags (the first step
+/// for what reports cost: the `wall_*` times, the solvers' `*reused_*` flags (the first step
 /// after a restart finds no cached analysis to reuse, and computes the one it would have
-/// reused); returns the number of frames compared.
+/// reused) and the count of neighbour candidate builds (a restart builds its own: the list it
+/// filters is the same, `tests/verlet_list.rs`); returns the number of frames compared.
 fn assert_same_run(full: &Path, restarted: &Path, what: &str) -> usize {
     let (a, b) = (
         RunFile::open(full).unwrap(),
@@ -57,7 +58,7 @@ fn assert_same_run(full: &Path, restarted: &Path, what: &str) -> usize {
     let frames = common::assert_same_run(
         &a,
         &b,
-        |k| k.starts_with("wall_") || k.contains("reused_"),
+        |k| k.starts_with("wall_") || k.contains("reused_") || k == "neighbour_builds",
         what,
     );
     let end = b.summary().unwrap().metadata["isph.end"]["status"].clone();

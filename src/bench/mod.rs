@@ -20,6 +20,10 @@ pub struct NeighbourRow {
     pub build_s: f64,
     /// One traversal (density summation Σ m W) [s].
     pub traverse_s: f64,
+    /// The exact list filtered from Verlet candidates with a skin of 0.1 radius [s] (median).
+    pub filter_s: f64,
+    /// The candidates' build (radius 1.1 × 2.6 dx, in index order) [s] (median).
+    pub candidates_s: f64,
     /// Brute-force pair test at the same n [s], when measured.
     pub brute_s: Option<f64>,
 }
@@ -88,11 +92,20 @@ pub fn neighbours<const D: usize>(sizes: &[usize], brute_max: usize) -> Vec<Neig
         let reps = if x.len() <= 100_000 { 7 } else { 3 };
         let mut builds = Vec::new();
         let mut travs = Vec::new();
+        let mut filters = Vec::new();
+        let mut candidate_builds = Vec::new();
         let mut entries = 0;
         for _ in 0..reps {
             let t0 = Instant::now();
             let nl = NeighbourList::build(&x, kernel.support(), &dom);
             builds.push(t0.elapsed().as_secs_f64());
+            let t0 = Instant::now();
+            let candidates = NeighbourList::build_in_index_order(&x, 1.1 * kernel.support(), &dom);
+            candidate_builds.push(t0.elapsed().as_secs_f64());
+            let t0 = Instant::now();
+            let exact = candidates.within(&x, kernel.support(), &dom);
+            filters.push(t0.elapsed().as_secs_f64());
+            assert_eq!(exact.entries(), nl.entries(), "filtered list differs");
             let t1 = Instant::now();
             let rho = density_sum(&x, &nl, &kernel, &dom);
             travs.push(t1.elapsed().as_secs_f64());
@@ -112,6 +125,8 @@ pub fn neighbours<const D: usize>(sizes: &[usize], brute_max: usize) -> Vec<Neig
             mean_neighbours: entries as f64 / x.len() as f64,
             build_s: median(builds),
             traverse_s: median(travs),
+            filter_s: median(filters),
+            candidates_s: median(candidate_builds),
             brute_s,
         });
     }

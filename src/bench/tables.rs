@@ -211,9 +211,9 @@ pub fn table(
         );
         emit!(
             out,
-            "| dim | particles | neighbours/particle | build ns/particle | traversal ns/particle | total ms | brute force ms | cell list / brute force |"
+            "| dim | particles | neighbours/particle | build ns/particle | traversal ns/particle | total ms | brute force ms | cell list / brute force | skin 0.1: candidates ns/particle | filter ns/particle | filter / build |"
         );
-        emit!(out, "|---|---|---|---|---|---|---|---|");
+        emit!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
         for r in rows {
             let total = r.build_s + r.traverse_s;
             let brute = r
@@ -226,13 +226,16 @@ pub fn table(
                 .unwrap_or_else(|| "—".into());
             emit!(
                 out,
-                "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {brute} | {ratio} |",
+                "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {brute} | {ratio} | {:.1} | {:.1} | {:.3} |",
                 r.dim,
                 r.n,
                 r.mean_neighbours,
                 r.build_s / r.n as f64 * 1e9,
                 r.traverse_s / r.n as f64 * 1e9,
-                total * 1e3
+                total * 1e3,
+                r.candidates_s / r.n as f64 * 1e9,
+                r.filter_s / r.n as f64 * 1e9,
+                r.filter_s / r.build_s
             );
         }
     }

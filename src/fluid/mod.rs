@@ -384,7 +384,8 @@ impl<const D: usize> FluidCore<D> {
         (surface, near_surface, normal)
     }
 
-    /// Kernel-gradient correction over fluid and boundary neighbours.
+    /// Kernel-gradient correction of the fluid particles (the only ones whose correction any
+    /// operator reads) over fluid and boundary neighbours.
     fn correction(
         &self,
         parts: &Particles<D>,
@@ -394,6 +395,7 @@ impl<const D: usize> FluidCore<D> {
         operators::gradient_correction(
             pairs,
             volume,
+            |a| parts.kind[a] == Kind::Fluid,
             |b| in_fluid_problem(parts, b),
             self.gradient_factor,
         )

@@ -18,6 +18,10 @@ fn default_h_over_dx() -> f64 {
     1.3
 }
 
+fn default_neighbour_skin() -> f64 {
+    0.1
+}
+
 /// A whole scene, as read from TOML.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -38,6 +42,11 @@ pub struct Scene {
     /// Smoothing length over particle spacing, in [1, 3].
     #[serde(default = "default_h_over_dx")]
     pub h_over_dx: f64,
+    /// Skin of the Verlet neighbour list as a fraction of its radius, in [0, 0.5] (0: the list
+    /// is built anew at every step). Every skin above 0 gives the same result (0 sums each
+    /// particle's pairs in another order: round-off).
+    #[serde(default = "default_neighbour_skin")]
+    pub neighbour_skin: f64,
     /// Gravitational acceleration [m/s²], `dim` components (zero if absent).
     #[serde(default)]
     pub gravity: Option<Vec<f64>>,

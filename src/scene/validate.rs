@@ -2,6 +2,7 @@
 //! naming the key, the value and what is allowed.
 
 use super::*;
+use crate::setup::in_range;
 
 /// Most steps a fixed `time.dt` may take to `t_end` without `time.max_steps` (issue 18: absurd
 /// runs are refused with the number).
@@ -14,13 +15,15 @@ impl Scene {
             return Err(SceneError::invalid("dim", self.dim, "must be 2 or 3"));
         }
         positive("dx", self.dx)?;
-        if !(1.0..=3.0).contains(&self.h_over_dx) {
-            return Err(SceneError::invalid(
-                "h_over_dx",
-                self.h_over_dx,
-                "must be in [1, 3] (1.2–1.5 is usual)",
-            ));
-        }
+        in_range("h_over_dx", self.h_over_dx, 1.0, 3.0, " (1.2–1.5 is usual)")?;
+        let skin = self.neighbour_skin;
+        in_range(
+            "neighbour_skin",
+            skin,
+            0.0,
+            0.5,
+            " (of the neighbour radius)",
+        )?;
         if let Some(g) = &self.gravity {
             vector("gravity", g, self.dim)?;
         }

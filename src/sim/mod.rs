@@ -20,7 +20,7 @@ use crate::fluid::Fluid;
 use crate::geometry;
 use crate::kernel::Kernel;
 use crate::models::{Forces, Loads};
-use crate::neighbours::{Domain, NeighbourList};
+use crate::neighbours::{Domain, NeighbourList, VerletList};
 use crate::operators::{PairGeometry, Pairs};
 use crate::output::{Frame, OutputError};
 use crate::particles::{Particles, Vector};
@@ -114,6 +114,8 @@ pub struct Simulation<const D: usize> {
     pub neighbours: NeighbourList,
     /// The positions and radius it was built from ([`Simulation::refresh_neighbours`]).
     list_built_from: (Vec<Vector<D>>, f64),
+    /// The candidates it is filtered from.
+    verlet: VerletList<D>,
     /// The kernel terms of its entries, for the fluid's passes (empty without a fluid).
     pair_geometry: PairGeometry<D>,
     /// Evaluate the kernel terms of the step's pairs once (the default), or in every pass: the
@@ -235,6 +237,7 @@ impl<const D: usize> Simulation<D> {
             kernel,
             neighbours: NeighbourList::default(),
             list_built_from: (Vec::new(), f64::NAN),
+            verlet: VerletList::default(),
             pair_geometry: PairGeometry::default(),
             pair_cache: true,
             t: 0.0,
@@ -339,11 +342,13 @@ impl<const D: usize> Simulation<D> {
         // twice, for which building the cache would cost more than it saves.
         let cached = self.pair_cache && self.fluid.is_some() && moving;
         if cached {
+            let held = self.fluid_rows();
             self.pair_geometry.rebuild(
                 &self.particles.x,
                 &self.neighbours,
                 &self.kernel,
                 &self.domain,
+                &held,
             );
         }
         let t_nb = t0.elapsed().as_secs_f64();
@@ -353,6 +358,7 @@ impl<const D: usize> Simulation<D> {
             dt,
             particles: self.particles.len(),
             neighbour_entries: self.neighbours.entries(),
+            neighbour_builds: self.verlet.rebuilds(),
             wall_neighbours_s: t_nb,
             ..StepRecord::default()
         };

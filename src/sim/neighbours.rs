@@ -1,10 +1,12 @@
-//! The step's neighbour list (its radius, and its rebuild only when the positions it was built
-//! from have changed) and where a run ends.
+//! The step's neighbour list (its radius, its Verlet candidates, and no rebuild while the positions
+//! it was built from are unchanged) and where a run ends.
 
 use super::Simulation;
 use crate::coupling::grain_fluid;
-use crate::neighbours::NeighbourList;
 use crate::operators::Pairs;
+use crate::particles::Kind;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 impl<const D: usize> Simulation<D> {
     /// Radius of the step's neighbour list: the kernel support, or the DEM's (which is the kernel
@@ -15,19 +17,50 @@ impl<const D: usize> Simulation<D> {
             .map_or(self.kernel.support(), |dem| dem.list_radius)
     }
 
-    /// Makes [`Simulation::neighbours`] the list of the current positions: rebuilt unless the
-    /// positions and the radius are exactly those of the last build (the list is a function of
-    /// them alone). While a start trigger holds the motion only heat flows, and the list of
-    /// particles at rest was built again at every step (half of such a step's cost).
+    /// Makes [`Simulation::neighbours`] the list of the current positions: kept if the positions
+    /// and the radius are exactly those of the last step (the list is a function of them alone;
+    /// while a start trigger holds the motion only heat flows, and the list of particles at rest was
+    /// built again at every step, half of such a step's cost), else filtered from the Verlet
+    /// candidates of [`crate::scene::Scene::neighbour_skin`].
     pub(super) fn refresh_neighbours(&mut self) {
         let radius = self.list_radius();
         let (x, r) = &self.list_built_from;
         if *r == radius && *x == self.particles.x {
             return;
         }
-        self.neighbours = NeighbourList::build(&self.particles.x, radius, &self.domain);
+        self.neighbours = self.verlet.exact(
+            &self.particles.x,
+            radius,
+            self.scene.neighbour_skin,
+            &self.domain,
+        );
         self.list_built_from.0.clone_from(&self.particles.x);
         self.list_built_from.1 = radius;
+    }
+
+    /// The rows of the neighbour list the fluid's passes visit: fluid particles and their
+    /// neighbours (the rows [`crate::operators::PairGeometry`] holds).
+    pub(super) fn fluid_rows(&self) -> Vec<bool> {
+        let (kind, list) = (&self.particles.kind, &self.neighbours);
+        let held: Vec<AtomicBool> = kind
+            .iter()
+            .map(|&k| AtomicBool::new(k == Kind::Fluid))
+            .collect();
+        (0..kind.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .filter(|&a| kind[a] == Kind::Fluid)
+            .for_each(|a| {
+                for &b in list.of(a) {
+                    held[b as usize].store(true, Ordering::Relaxed);
+                }
+            });
+        held.into_iter().map(AtomicBool::into_inner).collect()
+    }
+
+    /// How often the neighbour candidates have been built so far (with no skin: the list itself).
+    pub fn neighbour_builds(&self) -> u64 {
+        self.verlet.rebuilds()
     }
 
     /// A run at time `t` after `step` steps has ended: `time.t_end` reached (to round-off) or

@@ -19,6 +19,8 @@ pub struct StepRecord {
     pub particles: usize,
     /// Entries of the step's neighbour list.
     pub neighbour_entries: usize,
+    /// Builds of the neighbour candidates so far (with `neighbour_skin = 0`: of the list itself).
+    pub neighbour_builds: u64,
     /// Wall time of the neighbour search [s].
     pub wall_neighbours_s: f64,
     /// The DEM's report, when the scene has `[dem]`.
