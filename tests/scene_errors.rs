@@ -55,6 +55,14 @@ fn h_over_dx_out_of_range() {
 }
 
 #[test]
+fn neighbour_skin_out_of_range() {
+    assert_refused(
+        "bad_neighbour_skin.toml",
+        &["`neighbour_skin`", "0.7", "[0, 0.5]"],
+    );
+}
+
+#[test]
 fn dim_not_2_or_3() {
     assert_refused("bad_dim.toml", &["`dim`", "4", "must be 2 or 3"]);
 }

@@ -57,9 +57,20 @@ impl Scene {
     }
 
     /// Bytes a run holds per particle for its state twice (the state and the last good copy,
-    /// [`crate::particles::bytes_in`]) and its neighbour-list entries (4 bytes each).
+    /// [`crate::particles::bytes_in`]), its neighbour-list entries (4 bytes each) and, with a
+    /// skin s, the Verlet candidates ((1 + s)^D as many entries, and the positions they were
+    /// built from).
     pub fn state_and_neighbour_bytes(&self) -> f64 {
-        2.0 * crate::particles::bytes_in(self.dim) as f64 + 4.0 * self.neighbours_per_particle()
+        let skin = self.default_neighbour_skin();
+        let candidates = if skin > 0.0 {
+            (1.0 + skin).powi(self.dim as i32) * 4.0 * self.neighbours_per_particle()
+                + 8.0 * self.dim as f64
+        } else {
+            0.0
+        };
+        2.0 * crate::particles::bytes_in(self.dim) as f64
+            + 4.0 * self.neighbours_per_particle()
+            + candidates
     }
 
     /// Bytes of a particle's PPE row with `[fluid]` (an 8-byte value and index per entry, the

@@ -18,10 +18,6 @@ fn default_h_over_dx() -> f64 {
     1.3
 }
 
-fn default_neighbour_skin() -> f64 {
-    0.1
-}
-
 /// A whole scene, as read from TOML.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -43,10 +39,11 @@ pub struct Scene {
     #[serde(default = "default_h_over_dx")]
     pub h_over_dx: f64,
     /// Skin of the Verlet neighbour list as a fraction of its radius, in [0, 0.5] (0: the list
-    /// is built anew at every step). Every skin above 0 gives the same result (0 sums each
-    /// particle's pairs in another order: round-off).
-    #[serde(default = "default_neighbour_skin")]
-    pub neighbour_skin: f64,
+    /// is built anew at every step in cell order). Every skin above 0 gives the same result (0
+    /// sums each particle's pairs in another order: round-off). Absent: see
+    /// [`Scene::default_neighbour_skin`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbour_skin: Option<f64>,
     /// Gravitational acceleration [m/s²], `dim` components (zero if absent).
     #[serde(default)]
     pub gravity: Option<Vec<f64>>,
@@ -183,6 +180,19 @@ pub enum ReferenceSpec {
 }
 
 impl Scene {
+    /// The Verlet skin a run uses ([`Scene::neighbour_skin`] as a fraction of the list's radius):
+    /// the scene's, else 0.1, or 0 when the fluid's CFL condition sets the steps (no `time.dt`).
+    /// Such a step moves the fastest particle cfl h = 0.2 h, 0.08 of the radius, more than half
+    /// a skin of 0.1, so the candidates rarely outlive a step: cases/dam_break_2d_bench.toml
+    /// rebuilt them at 1119 of its 1143 steps, and its list cost 3.8 ms a step against 2.1.
+    pub fn default_neighbour_skin(&self) -> f64 {
+        match self.neighbour_skin {
+            Some(skin) => skin,
+            None if self.fluid.is_some() && self.time.dt.is_none() => 0.0,
+            None => 0.1,
+        }
+    }
+
     /// Reads and validates a scene file, applying `--set key=value` overrides first.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {

@@ -16,14 +16,9 @@ impl Scene {
         }
         positive("dx", self.dx)?;
         in_range("h_over_dx", self.h_over_dx, 1.0, 3.0, " (1.2–1.5 is usual)")?;
-        let skin = self.neighbour_skin;
-        in_range(
-            "neighbour_skin",
-            skin,
-            0.0,
-            0.5,
-            " (of the neighbour radius)",
-        )?;
+        if let Some(skin) = self.neighbour_skin {
+            in_range("neighbour_skin", skin, 0.0, 0.5, " (of the radius)")?;
+        }
         if let Some(g) = &self.gravity {
             vector("gravity", g, self.dim)?;
         }
