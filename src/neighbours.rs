@@ -135,6 +135,7 @@ impl NeighbourList {
         let r2 = radius * radius;
         let stencil = grid.stencil();
         Self::from_rows(x.len(), radius, |a, row| {
+            let before = row.len();
             let mut cells = [0usize; 27];
             let count = grid.neighbour_cells(grid.coords[a], &stencil, &mut cells);
             let xa = x[a];
@@ -150,7 +151,7 @@ impl NeighbourList {
             }
             if index_order {
                 // Stable: it merges the cells' runs, each already in index order.
-                row.sort();
+                row[before..].sort();
             }
         })
     }
@@ -182,8 +183,9 @@ impl NeighbourList {
         })
     }
 
-    /// The list of `n` particles whose neighbours `row(a, out)` appends to `out`, rows built in
-    /// parallel chunks and gathered into one CSR.
+    /// The list of `n` particles whose neighbours `row(a, out)` appends to `out` (after the rows
+    /// before it, which it must leave alone), rows built in parallel chunks and gathered into one
+    /// CSR.
     fn from_rows(n: usize, radius: f64, row: impl Fn(usize, &mut Vec<u32>) + Sync) -> Self {
         const CHUNK: usize = 1024;
         let parts: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
@@ -193,12 +195,10 @@ impl NeighbourList {
                 let hi = (lo + CHUNK).min(n);
                 let mut counts = Vec::with_capacity(hi - lo);
                 let mut idx = Vec::with_capacity((hi - lo) * 24);
-                let mut scratch = Vec::new();
                 for a in lo..hi {
-                    scratch.clear();
-                    row(a, &mut scratch);
-                    idx.extend_from_slice(&scratch);
-                    counts.push(scratch.len());
+                    let before = idx.len();
+                    row(a, &mut idx);
+                    counts.push(idx.len() - before);
                 }
                 (counts, idx)
             })
