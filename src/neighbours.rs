@@ -150,7 +150,7 @@ impl NeighbourList {
                 }
             }
             if index_order {
-                // Stable: it merges the cells' runs, each already in index order.
+                // The stable sort merges the cells' runs, each already in index order.
                 row[before..].sort();
             }
         })
@@ -268,7 +268,9 @@ impl<const D: usize> VerletList<D> {
             || self.skin != skin
             || self.built_from.len() != x.len()
             || self.candidates.particles() != x.len()
-            || self.largest_move(x, domain) > 0.5 * skin;
+            // A hair inside half the skin, so that round-off in the displacements cannot lose a
+            // pair at the bound; a NaN position rebuilds too.
+            || !(self.largest_move(x, domain) < 0.5 * skin * (1.0 - 1e-9));
         if stale {
             self.candidates = NeighbourList::build_in_index_order(x, radius + skin, domain);
             self.built_from.clear();
@@ -285,13 +287,15 @@ impl<const D: usize> VerletList<D> {
         self.rebuilds
     }
 
-    /// The largest distance a particle has moved since the candidates were built (minimum image).
+    /// The largest distance a particle has moved since the candidates were built (minimum image;
+    /// NaN if a position is NaN).
     fn largest_move(&self, x: &[Vector<D>], domain: &Domain<D>) -> f64 {
         x.par_iter()
             .zip(self.built_from.par_iter())
             .with_min_len(4096)
             .map(|(now, then)| domain.displacement(now, then).norm_squared())
-            .reduce(|| 0.0, f64::max)
+            // A maximum that keeps a NaN (f64::max would drop it).
+            .reduce(|| 0.0, |m, d| if m >= d || m.is_nan() { m } else { d })
             .sqrt()
     }
 }

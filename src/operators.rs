@@ -126,6 +126,11 @@ impl<const D: usize> PairGeometry<D> {
     /// The terms of particle `a`'s entries in `nl` (the list it was built from), if held.
     #[inline]
     fn of(&self, nl: &NeighbourList, a: usize) -> Option<&[PairTerm<D>]> {
+        debug_assert_eq!(
+            self.start.len(),
+            nl.particles(),
+            "pair cache of another list"
+        );
         let start = *self.start.get(a)?;
         (start != Self::NOT_HELD).then(|| &self.terms[start..start + nl.of(a).len()])
     }
